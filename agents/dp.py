@@ -61,15 +61,21 @@ SOC by ~1e-4, so the grid spacing sets the DP's accuracy (linear interpolation o
 cost-to-go diffuses below one spacing): ±0.05 with 401 points gives 2.5e-4 and on WLTC
 the charge-sustaining optimum of thesis_neutral (45.8 kWh) stays inside it; ±0.15 (7.5e-4)
 cost 2 % more fuel. :attr:`DPResult.touches_window` flags an optimum at the edge."""
-TERMINAL_PENALTY_KG_PER_SOC = 1.0e3
-"""Weight of the exact L1 penalty on |SOC_end − SOC_init| [kg of fuel per unit SOC] that
+TERMINAL_PENALTY_KG_PER_SOC = 200.0
+"""Weight of the exact L1 penalty on |SOC_end − SOC_final| [kg of fuel per unit SOC] that
 enforces the terminal constraint. A linear penalty above the constraint's Lagrange
-multiplier (the fuel value of a unit of SOC, E_pack/(η·LHV) ≈ 13 kg for the 45.8 kWh
-thesis_neutral pack at η = 0.3, ≈ 40 kg for any plausible η ≥ 0.1) gives the constrained
+multiplier λ (the fuel value of a unit of SOC, E_pack/(η·LHV): ≈ 15 kg for the 45.8 kWh
+thesis_neutral pack on WLTC, η ≈ 0.26; 200 kg covers any η ≥ 0.02) gives the constrained
 optimum exactly, while staying piecewise linear — which linear interpolation of the
 cost-to-go reproduces, unlike a 0/"infinity" step that bleeds across the grid when a
 step moves the SOC by less than one grid spacing (Sundström & Guzzella, "A generic dynamic
-programming Matlab function", 2009, discuss the same issue)."""
+programming Matlab function", 2009, discuss the same issue). It is not larger because the
+interpolation still rounds the penalty's kink as it is carried back through the stages, and
+that rounding — which inflates the cost-to-go near the end of the cycle — grows with the
+weight (1000 kg cost 0.9 % more fuel than 100 kg on a 160 s test cycle at 201 points)."""
+REACH_TOL_SOC = 1e-3
+"""A terminal SOC counts as reached when the optimum ends within this of it [-] (the grid's
+interpolation leaves ~1e-4)."""
 SHORTFALL_TOL_NM = 1e-6
 SHORTFALL_REL_TOL = 2e-3
 """A split that delivers less axle torque than the best split (or than the demand) by more
@@ -91,8 +97,12 @@ class ExogenousTrace:
     wheel_speed_rad_s: np.ndarray
     """Predicted mean wheel speed ω_w [rad/s] the env reads the powertrain at."""
     demand_Nm: np.ndarray
-    """Axle torque the follower's throttle delivered [N·m] (0 when braking or coasting): the
-    torque that produced the recorded speeds, which every split must deliver."""
+    """Axle torque that produces the recorded speeds with the engine declutched [N·m] (0
+    when braking or coasting): the torque the follower's throttle delivered, less the
+    coupling torque where the engine was engaged."""
+    coupling_Nm: np.ndarray
+    """Extra axle torque [N·m] the same acceleration needs when the engine is engaged:
+    (me,coupled − me,declutched)·a·Re of (90) (negative when decelerating)."""
     brake_pedal: np.ndarray
     """Brake pedal kb [-] (25)."""
     soc: np.ndarray
@@ -125,6 +135,8 @@ class _RecordingBatch(CycleBatch):
     def _sub_step(self, pedal_cmd, split, reuse_limits: bool) -> None:
         w = float(self._powertrain_wheel_speed(self.inner_dt_s)[0])
         soc = float(self.state["soc"][0])
+        v0 = float(self.state["speed_m_s"][0])
+        mass = float(np.asarray(self.mass_kg).reshape(-1)[0])
         super()._sub_step(pedal_cmd, split, reuse_limits)
         st = self.state
         self.log.append(
@@ -135,6 +147,8 @@ class _RecordingBatch(CycleBatch):
                 float(st["brake"][0]),
                 float(st["split"][0]),
                 int(st["gear"][0]),
+                (float(st["speed_m_s"][0]) - v0) / self.inner_dt_s,
+                mass,
             )
         )
 
@@ -196,6 +210,7 @@ def record_exogenous(
     log = log[: n_steps * n_inner]
     w, soc, k, kb, u = (log[:, c] for c in range(5))
     gear = log[:, 5].astype(np.int64)
+    accel, mass = log[:, 6], log[:, 7]
     # the axle torque the chassis got (the env's own solve at the recorded inputs): the
     # torque that produced the recorded speeds, whatever split delivered it
     f = solve(
@@ -208,12 +223,22 @@ def record_exogenous(
         soc=soc,
         dt_s=env.inner_dt,
     )
-    demand = np.where((k > 0.0) & (kb <= 0.0), np.maximum(f.axle_torque_Nm, 0.0), 0.0)
+    # the axle torque the engaged engine's driveline inertia takes, (90) coupled − declutched
+    chassis = b.chassis
+    d_mass = chassis.effective_mass_kg(mass, gear, True) - chassis.effective_mass_kg(
+        mass, gear, False
+    )
+    coupling = d_mass * accel * b.wheel_radius_m
+    driving = (k > 0.0) & (kb <= 0.0)
+    demand = np.where(
+        driving, np.maximum(f.axle_torque_Nm - np.where(f.engine_on, coupling, 0.0), 0.0), 0.0
+    )
     shape = (n_steps, n_inner)
     trace = ExogenousTrace(
         gear=gear.reshape(shape),
         wheel_speed_rad_s=w.reshape(shape),
         demand_Nm=demand.reshape(shape),
+        coupling_Nm=np.where(driving, coupling, 0.0).reshape(shape),
         brake_pedal=kb.reshape(shape),
         soc=soc.reshape(shape),
         inner_dt_s=env.inner_dt,
@@ -259,10 +284,12 @@ def stage_transitions(
     lim = tuple(np.broadcast_to(x, (ns, kn)) for x in path_limits(vehicle, g2, w2, s2, dt))
     ct_max, ce_max = lim[0], lim[1]
     full = np.maximum(ct_max + ce_max, 1e-9)
-    k = np.where(kb[:, None] > 0.0, 0.0, np.clip(demand[:, None] / full, 0.0, 1.0))
+    dem2 = np.broadcast_to(demand[:, None], (ns, kn))
+    cpl2 = np.broadcast_to(trace.coupling_Nm.reshape(-1)[:, None], (ns, kn))
+    k_dec = np.where(kb[:, None] > 0.0, 0.0, np.clip(dem2 / full, 0.0, 1.0))
     available = lim[6]
     # the split matters only where the engine can run and torque is asked for
-    relevant = np.any((k > 0.0) & available, axis=1)
+    relevant = np.any(((k_dec > 0.0) | (cpl2 > 0.0)) & available, axis=1)
     fuel = np.empty((ns, kn, ku))
     dsoc = np.empty((ns, kn, ku))
     short = np.zeros((ns, kn, ku), dtype=bool)
@@ -285,7 +312,20 @@ def stage_transitions(
             dt_s=dt,
             limits=tuple(full3(x) for x in lim),
         )
-        f = solve(vehicle, throttle_pedal=full3(k), **args)
+        braking = full3(kb2) > 0.0
+        pedal_range = full3(full)
+        dem_dec, cpl = full3(dem2), full3(cpl2)
+
+        def pedal_for(dem, braking=braking, pedal_range=pedal_range):
+            return np.where(braking, 0.0, np.clip(dem / pedal_range, 0.0, 1.0))
+
+        # (90): an engaged engine adds its driveline inertia, so the axle must give the
+        # coupling torque on top; which splits engage it is known only after a solve
+        f = solve(vehicle, throttle_pedal=pedal_for(dem_dec), **args)
+        dem = np.maximum(dem_dec + np.where(f.engine_on, cpl, 0.0), 0.0)
+        k = pedal_for(dem)
+        f = solve(vehicle, throttle_pedal=k, **args)
+        dem = np.maximum(dem_dec + np.where(f.engine_on, cpl, 0.0), 0.0)
         fr = np.array(np.broadcast_to(f.fuel_rate_kg_s, shape))
         sn = np.array(np.broadcast_to(f.soc_next, shape))
         ax = np.array(np.broadcast_to(f.axle_torque_Nm, shape))
@@ -297,18 +337,18 @@ def stage_transitions(
             # (one secant step; the axle torque is linear in k until a path saturates)
             sub = {key: (val[..., neg] if key != "limits" else tuple(x[..., neg] for x in val))
                    for key, val in args.items() if key != "dt_s"}
-            k0 = full3(k)[..., neg]
-            dem = full3(np.broadcast_to(demand[:, None], (ns, kn)))[..., neg]
+            k0 = k[..., neg]
+            dn = dem[..., neg]
             a0 = ax[..., neg]
-            k1 = np.where(a0 > 1e-9, np.clip(k0 * dem / np.where(a0 > 1e-9, a0, 1.0), 0.0, 1.0), k0)
+            k1 = np.where(a0 > 1e-9, np.clip(k0 * dn / np.where(a0 > 1e-9, a0, 1.0), 0.0, 1.0), k0)
             f1 = solve(vehicle, throttle_pedal=k1, dt_s=dt, **sub)
             fr[..., neg] = f1.fuel_rate_kg_s
             sn[..., neg] = f1.soc_next
             ax[..., neg] = f1.axle_torque_Nm
         fuel[mask] = fr * dt
         dsoc[mask] = sn - soc
-        gap = full3(np.broadcast_to(demand[:, None], (ns, kn))) - ax
-        tol = SHORTFALL_TOL_NM + SHORTFALL_REL_TOL * np.abs(full3(np.broadcast_to(demand[:, None], (ns, kn))))
+        gap = dem - ax
+        tol = SHORTFALL_TOL_NM + SHORTFALL_REL_TOL * np.abs(dem)
         short[mask] = gap > np.maximum(gap.min(axis=2, keepdims=True), 0.0) + tol
     fuel = fuel.reshape(n, m, kn, ku).sum(axis=1)
     dsoc = dsoc.reshape(n, m, kn, ku).sum(axis=1)
@@ -355,6 +395,43 @@ class DPResult:
     """True when the optimal SOC trajectory reaches the grid window's edge (widen it)."""
     feasible: bool = True
     """True when the optimum's cost is below the "infinite" cost."""
+    trace: ExogenousTrace | None = field(default=None, repr=False)
+    """The exogenous inputs the optimum was found on."""
+    transitions: Transitions | None = field(default=None, repr=False)
+    env: Any = field(default=None, repr=False)
+
+    def fuel_at(self, soc_final: float) -> float:
+        """Return the least fuel [kg] on the same speed profile that ends at ``soc_final``.
+
+        The lower bound for any policy that ends the cycle at that SOC — no SOC
+        correction involved — to the DP's accuracy: the optimum ends within ~1e-4 of the
+        target (the grid's interpolation), worth λ·1e-4 ≈ 1.5 g of fuel on thesis_neutral,
+        which matters only on cycles burning a few grams. Reuses this result's transitions
+        (one zoomed backward and forward pass, well under a second on WLTC).
+
+        Raises:
+            ValueError: if ``soc_final`` lies outside this result's SOC grid window or
+                cannot be reached on the speed profile.
+        """
+        if self.transitions is None or self.trace is None:
+            raise ValueError("this DPResult carries no transitions to re-solve with")
+        grid, nodes = self.soc_grid, self.transitions.soc_nodes
+        lo, hi = min(grid[0], nodes[0]), max(grid[-1], nodes[-1])
+        target = float(soc_final)
+        if not (np.isfinite(target) and lo <= target <= hi):
+            raise ValueError(f"soc_final={soc_final!r} must lie in the DP's SOC window [{lo:.4f}, {hi:.4f}]")
+        wide = soc_grid_for(
+            self.soc_init, grid.size, (lo, hi), self.env.vehicle.battery, anchor=target
+        )
+        res = _solve_zoomed(
+            self.env, self.trace, wide, self.split_grid, nodes, target, True, self.transitions
+        )
+        if abs(res.soc_final - target) > REACH_TOL_SOC:
+            raise ValueError(
+                f"soc_final={target:.4f} cannot be reached on this speed profile (the closest "
+                f"the DP gets is {res.soc_final:.4f})"
+            )
+        return res.fuel_kg
 
     @property
     def soc_final(self) -> float:
@@ -363,9 +440,20 @@ class DPResult:
 
 
 def soc_grid_for(
-    soc_init: float, soc_points: int, soc_window: tuple[float, float] | None, battery
+    soc_init: float,
+    soc_points: int,
+    soc_window: tuple[float, float] | None,
+    battery,
+    anchor: float | None = None,
 ) -> np.ndarray:
-    """Return a uniform SOC grid over the window with ``soc_init`` exactly on a node."""
+    """Return a uniform SOC grid over the window with ``anchor`` (default ``soc_init``)
+    exactly on a node.
+
+    The anchor is the terminal SOC: the exact L1 terminal penalty has its kink there, and
+    linear interpolation keeps a kink only on a node (off a node it would blur the penalty
+    by up to ``TERMINAL_PENALTY_KG_PER_SOC`` × half a spacing, more than a short cycle's
+    fuel). The start SOC may then fall between nodes; the forward pass works off-grid.
+    """
     if soc_window is None:
         lo = max(battery.soc_min, soc_init - DEFAULT_HALF_WINDOW)
         hi = min(battery.soc_max, soc_init + DEFAULT_HALF_WINDOW)
@@ -376,9 +464,10 @@ def soc_grid_for(
                 f"soc_window={soc_window!r} must satisfy soc_min={battery.soc_min} <= low <= "
                 f"soc_init={soc_init} <= high <= soc_max={battery.soc_max}, low < high"
             )
+    a = soc_init if anchor is None else float(anchor)
     step = (hi - lo) / (soc_points - 1)
-    below = int(np.floor((soc_init - lo) / step + 1e-9))
-    grid = soc_init + step * (np.arange(soc_points) - below)
+    below = int(np.floor((a - lo) / step + 1e-9))
+    grid = a + step * (np.arange(soc_points) - below)
     return grid[(grid >= battery.soc_min - 1e-12) & (grid <= battery.soc_max + 1e-12)]
 
 
@@ -391,6 +480,8 @@ def solve_dp(
     transition_nodes: int | None = 2,
     refine: int = 1,
     trace: ExogenousTrace | None = None,
+    soc_final: float | None = None,
+    zoom: bool = True,
 ) -> DPResult:
     """Return the DP optimum of a drive cycle of HEVCycle-v0 (least fuel, SOC_end = SOC_init).
 
@@ -407,6 +498,11 @@ def solve_dp(
             second-order couplings (engine-coupled inertia, fuel mass, the follower's
             reaction to a charging split) in line with the schedule actually driven.
         trace: exogenous inputs of the first pass (default: an A-ECMS rollout, cached).
+        soc_final: the terminal SOC the optimum must reach (default: SOC_init, charge
+            sustaining). Solving at a policy's own final SOC gives the exact lower bound for
+            that policy, with no SOC correction at all.
+        zoom: solve again on a grid of ``soc_points`` fitted to the first optimum's SOC
+            range (same transitions; see :func:`_solve_zoomed`).
 
     Raises:
         ValueError: on a bad grid size, window, refine count or env.
@@ -430,37 +526,84 @@ def solve_dp(
     else:
         env = HEVCycleEnv(**_env_kwargs(env_or_kwargs))
     ref_s = time.perf_counter() - t_ref
-    grid = soc_grid_for(env.soc_init, int(soc_points), soc_window, env.vehicle.battery)
+    target = env.soc_init if soc_final is None else float(soc_final)
+    grid = soc_grid_for(env.soc_init, int(soc_points), soc_window, env.vehicle.battery, target)
     splits = np.linspace(-1.0, 1.0, int(split_points))
     nodes = (
         grid
         if transition_nodes is None or transition_nodes >= grid.size
         else np.linspace(grid[0], grid[-1], int(transition_nodes))
     )
-    result = _solve_on_trace(env, trace, grid, splits, nodes)
+    if not (grid[0] - 1e-12 <= target <= grid[-1] + 1e-12):
+        raise ValueError(
+            f"soc_final={soc_final!r} must lie in the SOC grid window [{grid[0]:.4f}, {grid[-1]:.4f}]"
+        )
+    result = _solve_zoomed(env, trace, grid, splits, nodes, target, zoom)
     result.timings_s["reference"] = ref_s
     for _ in range(int(refine)):
         t0 = time.perf_counter()
         trace, _env = record_exogenous(env_or_kwargs, schedule=result.split_schedule)
         ref_s = time.perf_counter() - t0
-        result = _solve_on_trace(env, trace, grid, splits, nodes)
+        result = _solve_zoomed(env, trace, grid, splits, nodes, target, zoom)
         result.timings_s["reference"] = ref_s
     return result
 
 
-def _solve_on_trace(env, trace: ExogenousTrace, grid, splits, nodes) -> DPResult:
-    """Return the DP optimum on one set of exogenous inputs (backward + forward pass)."""
+ZOOM_MARGIN = 0.005
+"""SOC margin [-] kept around the first pass's optimal trajectory by the zoomed grid."""
+
+
+def _solve_zoomed(
+    env, trace, grid, splits, nodes, soc_final: float, zoom: bool,
+    tr: Transitions | None = None,
+) -> DPResult:
+    """Return the DP optimum on ``grid``, then (``zoom``) on a grid of as many points
+    fitted to that optimum's SOC range: the same transitions, a finer spacing.
+
+    Linear interpolation of the cost-to-go loses up to a few tenths of a percent of fuel when
+    a stage moves the SOC by less than one spacing (WLTC, thesis_neutral: 401 points over
+    ±0.05 give 0.34 % more fuel than the converged value, 1601 points 0.03 %); the zoomed
+    second pass brings 401 points to the 1601-point accuracy for one more backward pass.
+    The zoom is kept only when its optimum stays off the zoomed window's edges.
+    """
+    result = _solve_on_trace(env, trace, grid, splits, nodes, soc_final, tr)
+    if not zoom or not result.feasible:
+        return result
+    battery = env.vehicle.battery
+    traj = result.soc_trajectory
+    margin = max(ZOOM_MARGIN, 0.25 * float(traj.max() - traj.min()))
+    lo = max(grid[0], min(float(traj.min()), soc_final) - margin)
+    hi = min(grid[-1], max(float(traj.max()), soc_final) + margin)
+    if hi - lo >= 0.999 * (grid[-1] - grid[0]):
+        return result
+    fine = soc_grid_for(env.soc_init, grid.size, (lo, hi), battery, anchor=soc_final)
+    zoomed = _solve_on_trace(env, trace, fine, splits, nodes, soc_final, result.transitions)
+    if zoomed.touches_window or not zoomed.feasible or zoomed.fuel_kg > result.fuel_kg:
+        return result
+    zoomed.timings_s["transitions"] = result.timings_s["transitions"]
+    zoomed.timings_s["backward"] += result.timings_s["backward"]
+    zoomed.timings_s["forward"] += result.timings_s["forward"]
+    zoomed.wall_s += result.wall_s
+    return zoomed
+
+
+def _solve_on_trace(
+    env, trace: ExogenousTrace, grid, splits, nodes, soc_final: float,
+    tr: Transitions | None = None,
+) -> DPResult:
+    """Return the DP optimum on one set of exogenous inputs (backward + forward pass) that
+    ends at ``soc_final`` (``tr``: the stage transitions at ``nodes``, if already known)."""
     vehicle = env.vehicle
     soc0 = env.soc_init
     t0 = time.perf_counter()
-    tr = stage_transitions(vehicle, trace, nodes, splits)
+    if tr is None:
+        tr = stage_transitions(vehicle, trace, nodes, splits)
     t1 = time.perf_counter()
     a = _interp_matrix(nodes, grid)  # (n_grid, n_nodes)
     n, ng, big = trace.n_steps, grid.size, INFEASIBLE_COST_KG
     lo, step = grid[0], grid[1] - grid[0]
-    i0 = int(np.argmin(np.abs(grid - soc0)))
-    # terminal constraint SOC_end = SOC_init as an exact L1 penalty
-    j_next = np.minimum(TERMINAL_PENALTY_KG_PER_SOC * np.abs(grid - soc0), big)
+    # terminal constraint SOC_end = soc_final as an exact L1 penalty
+    j_next = np.minimum(TERMINAL_PENALTY_KG_PER_SOC * np.abs(grid - soc_final), big)
     cost_to_go = np.empty((n + 1, ng))
     cost_to_go[n] = j_next
 
@@ -500,12 +643,13 @@ def _solve_on_trace(env, trace: ExogenousTrace, grid, splits, nodes) -> DPResult
         soc_traj[t + 1] = soc
     t3 = time.perf_counter()
     feasible_entries = cost_to_go < big * (1.0 - 1e-9)
+    j0 = float(interp_j(cost_to_go[0], np.array([soc0]))[0])  # SOC_init may be off-node
     return DPResult(
         fuel_kg=total,
         split_schedule=schedule,
         soc_trajectory=soc_traj,
         cost_to_go={
-            "value_kg": float(cost_to_go[0, i0]),
+            "value_kg": j0,
             "min_kg": float(cost_to_go.min()),
             "max_kg": float(cost_to_go.max()),
             "feasible_fraction": float(feasible_entries.mean()),
@@ -524,22 +668,29 @@ def _solve_on_trace(env, trace: ExogenousTrace, grid, splits, nodes) -> DPResult
         touches_window=bool(
             soc_traj.min() <= grid[0] + 0.5 * step or soc_traj.max() >= grid[-1] - 0.5 * step
         ),
-        feasible=bool(cost_to_go[0, i0] < big * (1.0 - 1e-9)),
+        feasible=bool(j0 < big * (1.0 - 1e-9)),
+        trace=trace,
+        transitions=tr,
+        env=env,
     )
 
 
 class DPPolicy:
     """Replays a :class:`DPResult`'s split schedule open-loop (SB3 ``predict`` signature).
 
-    The step index is read from the env's clock (t / dt), so the policy needs no state and
-    restarts with every ``reset``. Past the schedule's end it holds the last split.
+    In HEVCycle-v0 (``control="split"``, same step as the schedule) or in HEVLap-v0
+    (``control="split"``; a schedule solved on the speed trace of a lap, whose entries each
+    cover ``result.dt_s`` of the lap's clock). The step index is read from the env's clock,
+    so the policy needs no state and restarts with every ``reset``. Past the schedule's end
+    it holds the last split.
     """
 
     def __init__(self, env, result: DPResult) -> None:
         self.env = env.unwrapped
-        if getattr(self.env, "control", None) != "split" or not hasattr(self.env, "batch"):
-            raise ValueError("DPPolicy replays splits in HEVCycle-v0 with control='split'")
-        if abs(self.env.decision_dt - result.dt_s) > 1e-12:
+        if getattr(self.env, "control", None) != "split":
+            raise ValueError("DPPolicy replays splits: it needs an env with control='split'")
+        self._cycle = hasattr(self.env, "batch")
+        if self._cycle and abs(self.env.decision_dt - result.dt_s) > 1e-12:
             raise ValueError(
                 f"the schedule has steps of {result.dt_s} s, the env {self.env.decision_dt} s"
             )
@@ -547,6 +698,11 @@ class DPPolicy:
 
     def predict(self, obs, state=None, episode_start=None, deterministic=True):
         """Return (action, state): the scheduled split of the env's current step."""
-        t = float(self.env.batch.state["t_s"][0])
-        i = min(int(round(t / self.result.dt_s)), self.result.split_schedule.size - 1)
+        n = self.result.split_schedule.size
+        if self._cycle:
+            t = float(self.env.batch.state["t_s"][0])
+            i = int(round(t / self.result.dt_s))
+        else:
+            i = int(np.floor(float(getattr(self.env, "t_s", 0.0)) / self.result.dt_s + 1e-9))
+        i = min(max(i, 0), n - 1)
         return np.array([self.result.split_schedule[i]], dtype=np.float32), state

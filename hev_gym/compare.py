@@ -1,10 +1,28 @@
 """``hev-gym compare``: every policy through the one evaluation loop on the same env (SPEC §6).
 
-Each row is the ``lap --json`` / ``cycle --json`` row of SPEC §6 for one policy, plus
-``gap_to_dp_pct``: the policy's SOC-corrected fuel (L/100 km, SAE J1711-style correction of
-:func:`hev_gym.objective.soc_corrected_fuel_kg`) over the DP optimum's, minus one, in
-percent (None when dp is not compared). ECMS runs with its equivalence factor tuned for
-charge sustaining (|ΔSOC| < 0.01) unless ``ecms_s`` is given.
+Each row is the ``lap --json`` / ``cycle --json`` row of SPEC §6 for one policy, plus:
+
+* ``gap_to_dp_pct``: the policy's SOC-corrected fuel over the DP optimum's, minus one, in
+  percent (None when dp is not compared);
+* ``soc_correction_efficiency`` and ``soc_correction_source``: how the SOC-corrected fuel
+  was computed. Without dp, at the default equivalent efficiency of
+  :func:`hev_gym.objective.soc_corrected_fuel_kg` (0.30). With dp, at the vehicle's own
+  marginal cost of charge on this speed profile: λ = ∂(least fuel)/∂SOC_end from DP's
+  optimum at SOC_init ± 0.002 (SAE J1711's regression of fuel against the net energy
+  change, taken on the optimum), η = E_pack/(λ·LHV). A fixed 0.30 credits a depleting
+  policy with fuel it could not have saved (thesis_neutral on WLTC: λ gives η ≈ 0.26, so
+  0.30 credits a rule strategy ending 0.037 SOC low with 4 % fuel). On a track, and
+  wherever DP cannot end charge-sustaining, the default is kept: a flat-out lap has no
+  torque left to charge with, and λ at that boundary prices the last bit of charge, not
+  the energy;
+* ``dp_bound_g`` and ``gap_to_dp_bound_pct`` (cycles): the exact lower bound on the same
+  speed profile, DP's least fuel ending at this policy's own final SOC — no correction.
+
+ECMS runs with its equivalence factor tuned for charge sustaining (|ΔSOC| < 0.01) unless
+``ecms_s`` is given. On a track (HEVLap-v0), the dp row is DP's optimal split schedule for
+the speed trace of the A-ECMS lap (made a drive cycle, solved on HEVCycle-v0's 1-D model at
+``LAP_DP_DT_S`` steps) replayed open-loop in the lap env: the driver, not the split, sets
+the speed, so every row is measured on the same model.
 """
 
 from __future__ import annotations
@@ -14,13 +32,19 @@ import json
 import sys
 import warnings
 from collections.abc import Sequence
+from pathlib import Path
 from typing import Any
+
+import numpy as np
 
 BASELINES = ("aecms", "ecms", "rule", "dp")
 """Policy names :func:`compare` knows (anything else must be a saved SB3 model .zip)."""
-DP_ON_TRACK_MESSAGE = (
-    "dp is omitted on --track: DP needs a known speed profile (a drive cycle); use --cycle"
-)
+LAP_DP_DT_S = 0.5
+"""DP stage length [s] for the speed trace of a lap (a lap is ~1 min; corners last seconds)."""
+MARGINAL_SOC_STEP = 0.002
+"""Half step [-] of the central difference of DP's least fuel in SOC_end (λ): small, since
+the least fuel is convex in SOC_end (on a 160 s cycle λ rises by 50 % over ±0.004); on
+WLTC it spans ~60 g of fuel, far above the DP's grid accuracy."""
 
 
 def _make_env(vehicle: Any, cycle: Any, track: Any, chassis: str):
@@ -33,6 +57,16 @@ def _make_env(vehicle: Any, cycle: Any, track: Any, chassis: str):
     return gym.make("HEVLap-v0", vehicle=vehicle, track=track, chassis=chassis, control="split")
 
 
+def _lap_dp(vehicle: Any, trace: dict[str, np.ndarray], dp_options: dict[str, Any]):
+    """Return DP's optimum for the speed trace of a lap (one HEVCycle-v0 on that trace)."""
+    from agents.dp import solve_dp
+    from hev_gym.cycles import cycle_from_trace
+
+    lap_cycle = cycle_from_trace(trace["t_s"], trace["speed_kmh"] / 3.6, name="lap")
+    kw = dict(vehicle=vehicle, cycle=lap_cycle, control="split", dt=LAP_DP_DT_S)
+    return solve_dp(kw, **dp_options)
+
+
 def compare(
     vehicle: Any = "thesis_neutral",
     cycle: Any = None,
@@ -42,21 +76,24 @@ def compare(
     chassis: str = "mujoco",
     ecms_s: float | None = None,
     dp_options: dict[str, Any] | None = None,
+    traces: dict[str, dict[str, np.ndarray]] | None = None,
 ) -> list[dict[str, Any]]:
-    """Return one SPEC §6 result row per policy (plus ``gap_to_dp_pct``), in order.
+    """Return one SPEC §6 result row per policy (plus the gap and correction keys), in order.
 
     Args:
         vehicle: bundled name, TOML path or VehicleDesign.
         cycle: a drive cycle (HEVCycle-v0) — exactly one of ``cycle`` and ``track``.
-        track: a track (HEVLap-v0, ``chassis``); dp is omitted there with a warning.
+        track: a track (HEVLap-v0, ``chassis``).
         policies: names from :data:`BASELINES` or paths to saved SB3 models.
         ecms_s: fixed ECMS equivalence factor; None: tuned for charge sustaining.
         dp_options: extra keyword arguments of :func:`agents.dp.solve_dp`.
+        traces: if given, filled with each policy's per-step trace arrays (for plots).
 
     Raises:
         ValueError: one-line message on a bad combination or an unknown policy.
     """
     from hev_gym.evaluate import run_episode
+    from hev_gym.objective import soc_corrected_fuel_kg
 
     if (cycle is None) == (track is None):
         raise ValueError("compare needs exactly one of a cycle (--cycle) or a track (--track)")
@@ -68,11 +105,17 @@ def compare(
             raise ValueError(
                 f"unknown policy {p!r}; allowed: {', '.join(BASELINES)} or a saved SB3 model (.zip)"
             )
-    if track is not None and "dp" in names:
-        warnings.warn(DP_ON_TRACK_MESSAGE, stacklevel=2)
-        names = [p for p in names if p != "dp"]
-    rows: list[dict[str, Any]] = []
-    for name in names:
+        if p.endswith(".zip") and not Path(p).exists():
+            raise ValueError(f"policy {p!r}: file not found")
+    dp_options = dict(dp_options or {})
+    rows: dict[str, dict[str, Any]] = {}
+    runs: dict[str, dict[str, np.ndarray]] = {} if traces is None else traces
+    dp_result = None
+    # dp last on a track: it needs the A-ECMS lap's speed trace
+    order = [p for p in names if not (track is not None and p == "dp")]
+    if len(order) < len(names):
+        order.append("dp")
+    for name in order:
         env = _make_env(vehicle, cycle, track, chassis)
         if name == "aecms":
             from agents.aecms import AECMSPolicy
@@ -92,25 +135,136 @@ def compare(
         elif name == "dp":
             from agents.dp import DPPolicy, solve_dp
 
-            policy = DPPolicy(env, solve_dp(env, **(dp_options or {})))
-        else:
-            from pathlib import Path
+            if track is None:
+                dp_result = solve_dp(env, **dp_options)
+            else:
+                if "aecms" not in runs:
+                    from agents.aecms import AECMSPolicy
 
+                    _, runs["aecms"] = run_episode(env, AECMSPolicy(env), seed=0)
+                dp_result = _lap_dp(vehicle, runs["aecms"], dp_options)
+            policy = DPPolicy(env, dp_result)
+        else:
             from agents.sb3 import load_model
 
-            if not Path(name).exists():
-                raise ValueError(f"policy {name!r}: file not found")
             policy = load_model(name, env)
-        row, _ = run_episode(env, policy, seed=0)
+        row, runs[name] = run_episode(env, policy, seed=0)
         row["policy"] = name
-        rows.append(row)
-    dp_rows = [r for r in rows if r["policy"] == "dp"]
-    ref = dp_rows[0]["soc_corrected_fuel_L_per_100km"] if dp_rows else None
-    for r in rows:
+        rows[name] = row
+    out = [rows[n] for n in names]
+    pack_J = _pack_energy_J(vehicle)
+    eta, source = 0.30, "default"
+    sustaining = dp_result is not None and abs(dp_result.soc_final - dp_result.soc_init) < 1e-3
+    if sustaining and track is None:
+        from hev_gym.constants import GASOLINE_LHV_J_KG
+
+        try:
+            lam = marginal_fuel_kg_per_soc(dp_result)
+            eta, source = pack_J / (lam * GASOLINE_LHV_J_KG), "dp_marginal"
+        except ValueError as e:  # e.g. a cycle on which the DP burns no fuel
+            warnings.warn(f"SOC correction at the default efficiency 0.30: {e}", stacklevel=2)
+    for r in out:
+        fuel_kg = r["fuel_g"] / 1000.0
+        corrected = soc_corrected_fuel_kg(fuel_kg, r["soc_start"], r["soc_end"], pack_J, eta)
+        r["soc_corrected_fuel_L_per_100km"] = _l_per_100km(corrected, r["distance_m"])
+        r["soc_correction_efficiency"] = eta
+        r["soc_correction_source"] = source
+        r["dp_bound_g"] = r["gap_to_dp_bound_pct"] = None
+        if dp_result is not None and track is None:
+            try:  # None where the DP's window or the profile cannot reach that SOC
+                bound = dp_result.fuel_at(float(r["soc_end"]))
+            except ValueError:
+                continue
+            r["dp_bound_g"] = 1000.0 * bound
+            r["gap_to_dp_bound_pct"] = 100.0 * (fuel_kg / bound - 1.0)
+    ref = rows["dp"]["soc_corrected_fuel_L_per_100km"] if "dp" in rows else None
+    for r in out:
         r["gap_to_dp_pct"] = (
             100.0 * (r["soc_corrected_fuel_L_per_100km"] / ref - 1.0) if ref else None
         )
-    return rows
+    return out
+
+
+def marginal_fuel_kg_per_soc(result) -> float:
+    """Return λ = ∂(least fuel)/∂SOC_end [kg per unit SOC] of a DP optimum.
+
+    Central difference of :meth:`agents.dp.DPResult.fuel_at` at SOC_init ±
+    :data:`MARGINAL_SOC_STEP`; where the profile cannot end charge-sustaining (a flat-out
+    lap: the engine has no torque left to charge with), at the highest final SOC the DP
+    reaches, one-sided, and with a step a quarter as long if the profile reaches too little.
+
+    Raises:
+        ValueError: if no positive λ can be measured (no fuel burnt near SOC_init).
+    """
+    s_c = result.soc_init if abs(result.soc_final - result.soc_init) < 1e-3 else result.soc_final
+    lam = float("nan")
+    for h in (MARGINAL_SOC_STEP, MARGINAL_SOC_STEP / 4.0):  # a short lap reaches little
+        for lo, hi in ((s_c - h, s_c + h), (s_c - 2.0 * h, s_c)):
+            try:
+                lam = (result.fuel_at(hi) - result.fuel_at(lo)) / (hi - lo)
+                break
+            except ValueError:
+                continue
+        if np.isfinite(lam):
+            break
+    if not (np.isfinite(lam) and lam > 0.0):
+        raise ValueError(f"no positive marginal fuel cost of charge near SOC {s_c:.3f} (λ={lam})")
+    return float(lam)
+
+
+def _pack_energy_J(vehicle: Any) -> float:
+    from hev_gym.vehicle import load_vehicle
+
+    design = vehicle if hasattr(vehicle, "battery") else load_vehicle(vehicle)
+    return float(design.battery.energy_J)
+
+
+def _l_per_100km(fuel_kg: float, distance_m: float) -> float:
+    from hev_gym.objective import fuel_L_per_100km
+
+    return fuel_L_per_100km(fuel_kg, distance_m)
+
+
+def compare_figures(
+    traces: dict[str, dict[str, np.ndarray]], env, out: str | Path, prefix: str = "compare"
+) -> list[Path]:
+    """Write the comparison figures: speed trace, every policy's SOC, engine and motor
+    operating points of every policy on the maps; return the paths."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from hev_gym.plots import _save, engine_bsfc_map, motor_efficiency_map
+
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    u = env.unwrapped
+    fig, (ax, ax2) = plt.subplots(2, 1, figsize=(9, 5.5), sharex=True)
+    first = next(iter(traces.values()))
+    if "target_speed_kmh" in first:
+        ax.plot(first["t_s"], first["target_speed_kmh"], "k--", lw=1, label="target")
+    for name, tr in traces.items():
+        label = Path(name).stem if name.endswith(".zip") else name
+        ax.plot(tr["t_s"], tr["speed_kmh"], lw=1.0, label=label)
+        ax2.plot(tr["t_s"], tr["soc"], lw=1.2, label=label)
+    ax.set_ylabel("speed [km/h]")
+    ax.legend(loc="upper right", fontsize=8)
+    ax2.set_ylabel("SOC [-]")
+    ax2.set_xlabel("time [s]")
+    ax2.legend(loc="best", fontsize=8)
+    ax.set_title(f"{prefix}: speed and SOC per policy")
+    paths = [_save(fig, out / f"{prefix}_speed_soc.png")]
+    for name, tr in traces.items():
+        stem = Path(name).stem if name.endswith(".zip") else name
+        on = tr["ice_torque_Nm"] > 0
+        paths.append(engine_bsfc_map(u.vehicle.engine, out / f"{prefix}_{stem}_bsfc_points.png",
+                                     tr["ice_rpm"][on], tr["ice_torque_Nm"][on],
+                                     title=f"{stem}: engine operating points"))
+        paths.append(motor_efficiency_map(u.vehicle.motor, out / f"{prefix}_{stem}_etm_points.png",
+                                          tr["etm_rpm"], tr["etm_torque_Nm"],
+                                          title=f"{stem}: ETM operating points"))
+    return paths
 
 
 COLUMNS = (
@@ -122,6 +276,7 @@ COLUMNS = (
     ("soc_end", "SOC1", "{:.4f}"),
     ("soc_corrected_fuel_L_per_100km", "corr L/100km", "{:.3f}"),
     ("gap_to_dp_pct", "gap to DP %", "{:+.2f}"),
+    ("gap_to_dp_bound_pct", "vs DP same SOC %", "{:+.2f}"),
     ("energy_MJ", "E MJ", "{:.2f}"),
     ("FO", "FO", "{:.2f}"),
     ("wall_s", "wall s", "{:.1f}"),
@@ -154,6 +309,8 @@ def add_compare_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--chassis", default="mujoco", choices=["mujoco", "point"], help="laps only")
     p.add_argument("--ecms-s", type=float, default=None, help="fixed ECMS s (default: tuned)")
     p.add_argument("--json", action="store_true", help="print the JSON list of SPEC §6 rows")
+    p.add_argument("--plots", metavar="DIR", default=None,
+                   help="write speed/SOC and operating-point figures of every policy to DIR")
     p.set_defaults(func=cmd_compare)
     return p
 
@@ -161,6 +318,7 @@ def add_compare_parser(subparsers) -> argparse.ArgumentParser:
 def cmd_compare(args: argparse.Namespace) -> int:
     """Run ``hev-gym compare``; print the table (or ``--json`` list); return the exit code."""
     names = [p.strip() for p in str(args.policies).split(",") if p.strip()]
+    traces: dict[str, dict[str, np.ndarray]] = {}
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         rows = compare(
@@ -170,9 +328,15 @@ def cmd_compare(args: argparse.Namespace) -> int:
             policies=names,
             chassis=getattr(args, "chassis", "mujoco"),
             ecms_s=getattr(args, "ecms_s", None),
+            traces=traces,
         )
     for w in caught:
         print(f"hev-gym compare: note: {w.message}", file=sys.stderr)
+    if getattr(args, "plots", None):
+        env = _make_env(args.vehicle, args.cycle, args.track, getattr(args, "chassis", "mujoco"))
+        shown = {n: traces[n] for n in names if n in traces}
+        paths = compare_figures(shown, env, args.plots, prefix=str(args.cycle or args.track))
+        print(f"hev-gym compare: wrote {len(paths)} figures to {args.plots}", file=sys.stderr)
     if args.json:
         print(json.dumps(rows, indent=2))
     else:

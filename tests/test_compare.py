@@ -17,6 +17,7 @@ ROW_KEYS = {
     "fuel_L_per_100km", "Et_MJ", "Ee_MJ", "energy_MJ", "regen_MJ", "soc_start", "soc_end",
     "FO", "alpha", "sim_s", "wall_s", "realtime_factor", "speed_rmse_kmh",
     "soc_corrected_fuel_L_per_100km", "wheel_positive_MJ", "gap_to_dp_pct",
+    "soc_correction_efficiency", "soc_correction_source", "dp_bound_g", "gap_to_dp_bound_pct",
 }
 
 
@@ -41,9 +42,57 @@ def test_rows_have_the_spec_keys_and_gaps(rows):
     assert "gap to DP" in format_compare_table(rows)
 
 
+def test_with_dp_fuel_is_corrected_at_the_dp_marginal_cost_of_charge(rows):
+    from hev_gym.constants import GASOLINE_DENSITY_KG_L, GASOLINE_LHV_J_KG
+    from hev_gym.vehicle import load_vehicle
+
+    pack = load_vehicle("thesis_neutral").battery.energy_J
+    for r in rows:
+        assert r["soc_correction_source"] == "dp_marginal"
+        eta = r["soc_correction_efficiency"]
+        assert 0.1 < eta < 0.5
+        kg = r["fuel_g"] / 1e3 + (r["soc_start"] - r["soc_end"]) * pack / (eta * GASOLINE_LHV_J_KG)
+        l100 = kg / GASOLINE_DENSITY_KG_L / (r["distance_m"] / 1e5)
+        assert r["soc_corrected_fuel_L_per_100km"] == pytest.approx(l100, rel=2e-3)
+
+
+def test_dp_bound_rows_carry_the_bound_or_none(rows):
+    """The bound itself is tested in tests/agents/test_dp.py; on this 60 s cycle (a few
+    grams of fuel) it is only as good as the DP's terminal-SOC tolerance, λ·1e-4 ≈ 1.5 g."""
+    window = (0.59, 0.61)  # the DP's SOC window in the fixture
+    for r in rows:
+        if window[0] <= r["soc_end"] <= window[1]:
+            assert r["dp_bound_g"] > 0.0
+            assert r["gap_to_dp_bound_pct"] == pytest.approx(
+                100 * (r["fuel_g"] / r["dp_bound_g"] - 1))
+        else:
+            assert r["dp_bound_g"] is None and r["gap_to_dp_bound_pct"] is None
+    assert abs(rows[-1]["gap_to_dp_bound_pct"]) < 2.0  # dp against its own bound
+
+
 def test_without_dp_the_gap_is_none():
     rows = compare("thesis_neutral", cycle=CYCLE, policies=("rule",))
     assert rows[0]["gap_to_dp_pct"] is None
+    assert rows[0]["soc_correction_source"] == "default"
+    assert rows[0]["soc_correction_efficiency"] == 0.30
+
+
+def test_track_compare_has_a_dp_row_replayed_in_the_lap_env(tmp_path):
+    traces = {}
+    rows = compare("thesis_neutral", track="reference", chassis="point",
+                   policies=("dp", "aecms"), traces=traces)
+    assert [r["policy"] for r in rows] == ["dp", "aecms"]
+    dp, aecms = rows
+    assert dp["completed"] and dp["track"] == "reference"
+    assert dp["gap_to_dp_pct"] == 0.0
+    assert dp["lap_time_s"] == pytest.approx(aecms["lap_time_s"], rel=0.02)  # the driver sets it
+    assert dp["fuel_g"] != aecms["fuel_g"]  # a different split schedule
+    from hev_gym.compare import _make_env, compare_figures
+
+    paths = compare_figures(traces, _make_env("thesis_neutral", None, "reference", "point"),
+                            tmp_path, prefix="reference")
+    assert len(paths) == 1 + 2 * len(traces)
+    assert all(p.exists() and p.stat().st_size > 1000 for p in paths)
 
 
 def test_cli_json_is_a_list_of_rows(capsys, tmp_path):

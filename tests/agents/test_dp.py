@@ -47,7 +47,7 @@ def test_dp_equals_brute_force_on_a_tiny_cycle():
     trace, env = record_exogenous(kw)
     splits = np.linspace(-1.0, 1.0, 3)
     r = solve_dp(kw, soc_points=9, split_points=3, soc_window=(0.5995, 0.6005),
-                 transition_nodes=None, refine=0, trace=trace)
+                 transition_nodes=None, refine=0, trace=trace, zoom=False)
     grid = soc_grid_for(0.6, 9, (0.5995, 0.6005), env.vehicle.battery)
     tr = stage_transitions(env.vehicle, trace, grid, splits)
     best = np.inf
@@ -67,7 +67,8 @@ def test_dp_equals_brute_force_on_a_tiny_cycle():
 
 def test_grid_refinement_converges():
     fuels = [
-        solve_dp(SHORT, soc_points=n, split_points=21, soc_window=WINDOW, refine=0).fuel_kg
+        solve_dp(SHORT, soc_points=n, split_points=21, soc_window=WINDOW, refine=0,
+                 zoom=False).fuel_kg
         for n in (26, 51, 101, 201, 401)
     ]
     steps = np.abs(np.diff(fuels))
@@ -94,20 +95,76 @@ def test_cost_to_go_is_finite_and_schedule_shaped(short_dp):
     assert np.all(np.abs(r.split_schedule) <= 1.0)
 
 
-SOC_CORRECTION_MARGIN = 0.01
-"""The SAE-style correction credits a depleted pack at a fixed 30 % engine-to-battery
-efficiency; on this cycle the DP's own marginal recharge costs ≈ 29 %, so a baseline that
-ends 0.003 low gains ≈ 0.3 % over its true charge-sustaining fuel. 1 % bounds that bias."""
+def test_zoomed_grid_reaches_the_fine_grid_accuracy():
+    kw = dict(split_points=21, soc_window=WINDOW, refine=0)
+    coarse = solve_dp(SHORT, soc_points=51, zoom=False, **kw)
+    zoomed = solve_dp(SHORT, soc_points=51, zoom=True, **kw)
+    fine = solve_dp(SHORT, soc_points=801, zoom=False, **kw)
+    assert zoomed.soc_grid[-1] - zoomed.soc_grid[0] < coarse.soc_grid[-1] - coarse.soc_grid[0]
+    assert zoomed.fuel_kg <= coarse.fuel_kg
+    assert abs(zoomed.fuel_kg - fine.fuel_kg) < abs(coarse.fuel_kg - fine.fuel_kg)
+
+
+def test_inertia_coupling_is_part_of_the_stage_model(short_dp):
+    """(90): where the car accelerates on the throttle, an engaged engine needs more axle
+    torque; the trace carries that torque and the decoupled demand separately."""
+    tr = short_dp.trace
+    accelerating = T_S[:-1] < 20.0
+    assert np.all(tr.coupling_Nm[accelerating & (tr.demand_Nm.max(axis=1) > 0)] >= 0.0)
+    assert tr.coupling_Nm.max() > 10.0
+    assert tr.coupling_Nm.min() < 0.0  # braking to the stop while on the throttle
+    assert np.all(tr.coupling_Nm[tr.brake_pedal > 0.0] == 0.0)
+
+
+def _baseline_rows():
+    rows = []
+    for make in (AECMSPolicy, RuleBasedPolicy, lambda e: ECMSPolicy(e, 2.5)):
+        env = HEVCycleEnv(**SHORT, control="split")
+        rows.append(run_episode(env, make(env))[0])
+    return rows
+
+
+def test_dp_is_the_lower_bound_at_every_baseline_final_soc(short_dp):
+    """DP's least fuel ending at a baseline's own final SOC bounds that baseline — no SOC
+    correction, to the grid accuracy."""
+    for row in _baseline_rows():
+        bound_kg = short_dp.fuel_at(row["soc_end"])
+        assert bound_kg <= row["fuel_g"] / 1e3 * (1 + GRID_ACCURACY), row
+
+
+GRID_ACCURACY = 0.01
+"""DP's accuracy on the 160 s test cycle at 201 SOC points: the grid-refinement and zoom
+tests show the optimum still moving by ~1 % (on WLTC, 401 zoomed points are within 0.03 %
+of 6401)."""
 
 
 def test_dp_beats_every_baseline_on_soc_corrected_fuel(short_dp):
-    dp = _replay(short_dp)["soc_corrected_fuel_L_per_100km"]
-    for make in (AECMSPolicy, RuleBasedPolicy, lambda e: ECMSPolicy(e, 2.5)):
-        env = HEVCycleEnv(**SHORT, control="split")
-        row, _ = run_episode(env, make(env))
-        assert dp <= row["soc_corrected_fuel_L_per_100km"] * (1 + SOC_CORRECTION_MARGIN), row
-        if row["soc_end"] >= row["soc_start"]:  # no credit to bias it: strictly better
-            assert dp <= row["soc_corrected_fuel_L_per_100km"], row
+    """Corrected at the DP's own marginal cost of charge λ (what `hev-gym compare` does)."""
+    from hev_gym.compare import marginal_fuel_kg_per_soc
+
+    lam = marginal_fuel_kg_per_soc(short_dp)
+    assert 5.0 < lam < 50.0  # kg per unit SOC: η = E_pack/(λ·LHV) between 0.08 and 0.8
+    dp = _replay(short_dp)
+    dp_kg = dp["fuel_g"] / 1e3 + (dp["soc_start"] - dp["soc_end"]) * lam
+
+    def make():
+        return HEVCycleEnv(**SHORT, control="split")
+
+    s, _ = tune_ecms(make, tol=0.002)  # a linear correction holds for small ΔSOC only
+    rows = []
+    for policy in (AECMSPolicy, RuleBasedPolicy, lambda e: ECMSPolicy(e, s)):
+        env = make()
+        rows.append(run_episode(env, policy(env))[0])
+    for row in rows:
+        corrected = row["fuel_g"] / 1e3 + (row["soc_start"] - row["soc_end"]) * lam
+        assert dp_kg <= corrected * (1 + GRID_ACCURACY), row
+
+
+def test_fuel_at_rejects_a_final_soc_outside_the_window(short_dp):
+    with pytest.raises(ValueError, match="soc_final"):
+        short_dp.fuel_at(0.9)
+    with pytest.raises(ValueError, match="soc_final"):
+        solve_dp(SHORT, soc_points=51, soc_window=WINDOW, soc_final=0.7)
 
 
 def test_tuned_ecms_ends_charge_sustaining():
