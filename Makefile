@@ -8,7 +8,7 @@ PIP := $(VENV)/bin/pip
 STAMP := $(VENV)/.installed
 FIGURES ?= figures
 
-.PHONY: demo test install bench lint clean
+.PHONY: demo test install bench lint clean check-readme
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -27,6 +27,10 @@ test: $(STAMP)
 
 bench: $(STAMP)
 	$(VENV)/bin/hev-gym bench
+
+# the newcomer test: every command of the README's bash blocks, small budgets (tests/readme_check.py)
+check-readme: $(STAMP)
+	MPLBACKEND=Agg $(PY) tests/readme_check.py
 
 lint: $(STAMP)
 	$(VENV)/bin/ruff check hev_gym agents tests benchmarks
