@@ -1,1 +1,1 @@
-"""Gymnasium environments: HEVLap-v0 (and, later, HEVCycle-v0)."""
+"""Gymnasium environments: HEVLap-v0 (a lap of a track), HEVCycle-v0 (a drive cycle) and its numpy-batched vector env."""

@@ -118,6 +118,16 @@ class HEVLapEnv(gym.Env):
     ``truncated`` at ``max_time_s``; an unfinished lap is scored like a failed one (the
     failure term of the reward), so standing still never beats finishing.
 
+    ## Info
+
+    Every step (SPEC §3.1): ``t_s``, ``distance_m``, ``speed_kmh``, ``gear``, ``soc``,
+    ``fuel_g``, ``Et_J``, ``Ee_J``, ``FO``, ``ice_torque_Nm``, ``ice_rpm``,
+    ``etm_torque_Nm``, ``etm_rpm``, ``brake_torque_Nm``, ``regen_J``, ``winding_C``,
+    ``magnet_C``, ``esp_active``, ``failure`` (None or its name), ``reward_terms``; also
+    the car's position ``x_m``, ``y_m`` [m], ``accel_m_s2``, and the step's
+    ``throttle_pedal``, ``brake_pedal`` and ``split``. On the step that finishes the laps,
+    ``lap_time_s`` [s]. ``docs/envs.md`` lists each key with its type.
+
     ## Arguments
 
     | kwarg | default | |
@@ -490,7 +500,7 @@ class HEVLapEnv(gym.Env):
             "x_m": st.x_m,
             "y_m": st.y_m,
             "throttle_pedal": self.record.throttle,
-            "brake_pedal": self.record.brake,
+            "brake_pedal": float(self.record.brake),
             "split": self.record.split,
             "accel_m_s2": self.last_accel,
         }
