@@ -87,7 +87,7 @@ def _save(fig, path: str | Path) -> Path:
     p = Path(path)
     p.parent.mkdir(parents=True, exist_ok=True)
     fig.tight_layout()
-    fig.savefig(p, dpi=110)
+    fig.savefig(p, dpi=110, bbox_inches="tight")  # pie labels reach past the axes
     plt.close(fig)
     return p
 
@@ -133,7 +133,7 @@ def lap_figures(env, trace: dict, out: str | Path, prefix: str = "lap") -> list[
     for e in (np.asarray(left), np.asarray(right)):
         ax.plot(e[:, 0], e[:, 1], color="0.6", lw=0.8)
     sc = ax.scatter(trace["x_m"], trace["y_m"], c=trace["speed_kmh"], s=6, cmap="plasma")
-    fig.colorbar(sc, ax=ax, label="speed [km/h]")
+    fig.colorbar(sc, ax=ax, label="speed [km/h]", shrink=0.7)
     braking = trace["brake_pedal"] > 0
     ax.scatter(trace["x_m"][braking], trace["y_m"][braking], s=14, facecolors="none", edgecolors="k",
                lw=0.6, label="braking")
