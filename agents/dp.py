@@ -50,6 +50,7 @@ import numpy as np
 
 from hev_gym.envs.cycle import CycleBatch, HEVCycleEnv
 from hev_gym.powertrain import path_limits, solve
+from hev_gym.psd import saturate_split
 
 INFEASIBLE_COST_KG = 1.0e3
 """The finite "infinite" cost [kg of fuel]: 1000× the fuel of any standard cycle (≈ 1 kg
@@ -320,9 +321,9 @@ def stage_transitions(
             return np.where(braking, 0.0, np.clip(dem / pedal_range, 0.0, 1.0))
 
         # (90): an engaged engine adds its driveline inertia, so the axle must give the
-        # coupling torque on top; which splits engage it is known only after a solve
-        f = solve(vehicle, throttle_pedal=pedal_for(dem_dec), **args)
-        dem = np.maximum(dem_dec + np.where(f.engine_on, cpl, 0.0), 0.0)
+        # coupling torque on top; which splits engage it: the Fig. 18 saturation of solve
+        engaged = _engine_engaged(vehicle, pedal_for(dem_dec), args["split"], args["limits"])
+        dem = np.maximum(dem_dec + np.where(engaged & ~braking, cpl, 0.0), 0.0)
         k = pedal_for(dem)
         f = solve(vehicle, throttle_pedal=k, **args)
         dem = np.maximum(dem_dec + np.where(f.engine_on, cpl, 0.0), 0.0)
@@ -353,6 +354,19 @@ def stage_transitions(
     fuel = fuel.reshape(n, m, kn, ku).sum(axis=1)
     dsoc = dsoc.reshape(n, m, kn, ku).sum(axis=1)
     return Transitions(nodes, fuel, dsoc, short.reshape(n, m, kn, ku).any(axis=1))
+
+
+def _engine_engaged(vehicle, throttle_pedal, split, limits) -> np.ndarray:
+    """Return whether :func:`solve` would run the engine in traction at this pedal and split:
+    the thermal path's share of the Fig. 18 saturation, exactly as ``solve`` computes it,
+    without the rest of the step."""
+    ct_max, ce_max, ce_min = limits[0], limits[1], limits[2]
+    eta_diff = vehicle.design.differential.efficiency
+    e_max = np.where(ce_max >= 0, ce_max, ce_max * eta_diff**2)
+    e_min = np.where(ce_min >= 0, ce_min, ce_min * eta_diff**2)
+    u = np.clip(split, -1.0, 1.0)
+    _, ct = saturate_split(throttle_pedal * (e_max + ct_max), u, e_max, e_min, ct_max)
+    return (ct > 1e-9) & limits[6]
 
 
 def _interp_matrix(nodes: np.ndarray, x: np.ndarray) -> np.ndarray:
