@@ -10,7 +10,7 @@ import numpy as np
 from hev_gym.powertrain import aecms_split
 
 
-def split_inputs(env) -> dict:
+def split_inputs(env: Any) -> dict:
     """Return the state a power-split controller sees at this decision step.
 
     Gear, mean driven-wheel speed, the driver's last throttle and the SOC — what a real
@@ -39,7 +39,7 @@ class ECMSPolicy:
     run charge-sustaining.
     """
 
-    def __init__(self, env, s: float = 2.5) -> None:
+    def __init__(self, env: Any, s: float = 2.5) -> None:
         if not (np.isfinite(s) and s > 0):
             raise ValueError(f"s={s!r} must be a finite equivalence factor > 0")
         self.env = env.unwrapped
@@ -47,7 +47,13 @@ class ECMSPolicy:
             raise ValueError(f"ECMSPolicy needs a split action; env control={self.env.control!r}")
         self.s = float(s)
 
-    def predict(self, obs, state=None, episode_start=None, deterministic=True):
+    def predict(
+        self,
+        obs: np.ndarray,
+        state: Any = None,
+        episode_start: np.ndarray | None = None,
+        deterministic: bool = True,
+    ) -> tuple[np.ndarray, Any]:
         """Return (action, state): u* of (22) at the fixed s."""
         inp = split_inputs(self.env)
         u = aecms_split(self.env.vehicle, s=self.s, **inp)
@@ -67,10 +73,15 @@ def tune_ecms(
     high: float = 8.0,
     tol: float = 0.01,
     max_iter: int = 30,
+    strict: bool = True,
 ) -> tuple[float, float]:
     """Return (s, ΔSOC): the ECMS equivalence factor that ends an episode of the env built
     by ``make_env()`` charge-sustaining (|SOC_end − SOC_start| < ``tol``), by bisection,
     and the ΔSOC it ends with. Works on HEVLap-v0 and HEVCycle-v0 (``control="split"``).
+
+    ``strict=False``: where no s in [low, high] can end charge-sustaining (a flat-out lap
+    leaves the engine no torque to charge with), return the end of the range that comes
+    closest instead of raising.
     """
     from hev_gym.evaluate import run_episode
 
@@ -82,7 +93,12 @@ def tune_ecms(
         seen[s] = float(row["soc_end"]) - float(row["soc_start"])
         return seen[s]
 
-    s = tune_equivalence_factor(final_soc_error, low, high, tol, max_iter)
+    try:
+        s = tune_equivalence_factor(final_soc_error, low, high, tol, max_iter)
+    except ValueError:
+        if strict:
+            raise
+        s = min((low, high), key=lambda x: abs(seen[x]))
     return s, seen[s] if s in seen else final_soc_error(s)
 
 

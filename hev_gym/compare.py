@@ -126,7 +126,12 @@ def compare(
 
             s = ecms_s
             if s is None:
-                s, _ = tune_ecms(lambda: _make_env(vehicle, cycle, track, chassis))
+                s, dsoc = tune_ecms(lambda: _make_env(vehicle, cycle, track, chassis),
+                                    strict=False)
+                if abs(dsoc) >= 0.01:
+                    warnings.warn(
+                        f"ECMS cannot end charge-sustaining here; s={s:g} comes closest "
+                        f"(ΔSOC {dsoc:+.4f})", stacklevel=2)
             policy = ECMSPolicy(env, s)
         elif name == "rule":
             from agents.rule_based import RuleBasedPolicy

@@ -209,3 +209,13 @@ def test_bad_arguments_raise(kwargs, match):
 def test_dp_policy_needs_split_control(short_dp):
     with pytest.raises(ValueError, match="split"):
         DPPolicy(HEVCycleEnv(**SHORT, control="driver"), short_dp)
+
+
+def test_tune_ecms_without_a_bracket_raises_or_returns_the_closest_end():
+    def make():
+        return HEVCycleEnv(**SHORT, control="split")
+
+    with pytest.raises(ValueError, match="bracket"):
+        tune_ecms(make, low=0.05, high=0.1)  # electricity nearly free: both ends deplete
+    s, dsoc = tune_ecms(make, low=0.05, high=0.1, strict=False)
+    assert s in (0.05, 0.1) and dsoc < -0.01
