@@ -38,5 +38,6 @@ def test_stored_results_are_compare_rows_with_dp_as_reference():
 def test_a_changed_number_makes_the_check_fail(tmp_path):
     mod = _module()
     text = (ROOT / "README.md").read_text()
-    stale = text.replace("| `aecms` |", "| `aecms` | 0 |", 1)
+    stale = text.replace("| 1658.1 |", "| 1658.0 |", 1)  # a number inside the block
+    assert stale != text
     assert mod.updated_readme(stale) != stale
