@@ -35,9 +35,11 @@ def test_stored_results_are_compare_rows_with_dp_as_reference():
         assert all(r["soc_corrected_fuel_L_per_100km"] >= dp for r in rows), path
 
 
-def test_a_changed_number_makes_the_check_fail(tmp_path):
+def test_a_changed_number_makes_the_check_fail():
     mod = _module()
     text = (ROOT / "README.md").read_text()
-    stale = text.replace("| 1658.1 |", "| 1658.0 |", 1)  # a number inside the block
+    block = text.split(mod.BEGIN, 1)[1].split(mod.END, 1)[0]
+    row = next(line for line in block.splitlines() if line.startswith("| `"))
+    stale = text.replace(row, row.replace("|", "| 0 |", 2), 1)
     assert stale != text
-    assert mod.updated_readme(stale) != stale
+    assert mod.updated_readme(stale) == text
