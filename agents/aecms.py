@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
 
@@ -18,7 +20,7 @@ class AECMSPolicy:
     shape (N, n_act).
     """
 
-    def __init__(self, env) -> None:
+    def __init__(self, env: Any) -> None:
         self.env = env.unwrapped
         if self.env.control not in ("split", "full"):
             raise ValueError(
@@ -26,7 +28,13 @@ class AECMSPolicy:
                 "action (in 'driver' control A-ECMS already splits inside the env)"
             )
 
-    def predict(self, obs, state=None, episode_start=None, deterministic=True):
+    def predict(
+        self,
+        obs: np.ndarray,
+        state: Any = None,
+        episode_start: np.ndarray | None = None,
+        deterministic: bool = True,
+    ) -> tuple[np.ndarray, Any]:
         """Return (action, state) for the env's current step; ``obs`` is not needed."""
         env = self.env
         driver_pedal = getattr(env, "driver_pedal", None)

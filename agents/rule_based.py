@@ -3,13 +3,18 @@ on HEVLap-v0 and HEVCycle-v0."""
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING, Any
+
 import numpy as np
 
 from agents.ecms import split_inputs
 from hev_gym.powertrain import CLUTCH_EFFICIENCY, path_limits
 
+if TYPE_CHECKING:
+    from hev_gym.components.ice import Engine
 
-def best_bsfc_torque_line(engine) -> tuple[np.ndarray, np.ndarray]:
+
+def best_bsfc_torque_line(engine: Engine) -> tuple[np.ndarray, np.ndarray]:
     """Return (speed_rad_s, torque_Nm): the engine torque of minimum BSFC at each map speed."""
     m = engine.maps
     bsfc = np.where(np.isfinite(m.bsfc_g_kWh) & (m.torque_Nm > 0), m.bsfc_g_kWh, np.inf)
@@ -29,7 +34,13 @@ class RuleBasedPolicy:
     The Fig. 18 saturation of the powertrain handles torque limits.
     """
 
-    def __init__(self, env, soc_low: float = 0.5, soc_high: float = 0.7, ev_power_W: float = 15e3) -> None:
+    def __init__(
+        self,
+        env: Any,
+        soc_low: float = 0.5,
+        soc_high: float = 0.7,
+        ev_power_W: float = 15e3,
+    ) -> None:
         if not (0.0 <= soc_low < soc_high <= 1.0):
             raise ValueError(f"need 0 <= soc_low < soc_high <= 1, got soc_low={soc_low}, soc_high={soc_high}")
         if not ev_power_W >= 0:
@@ -57,7 +68,13 @@ class RuleBasedPolicy:
         ct_best = gain * float(np.interp(float(w_t), self._line_w, self._line_t))
         return float(np.clip(1.0 - ct_best / cw, -1.0, 1.0))  # (23): Ct = (1 − u)·Cw
 
-    def predict(self, obs, state=None, episode_start=None, deterministic=True):
+    def predict(
+        self,
+        obs: np.ndarray,
+        state: Any = None,
+        episode_start: np.ndarray | None = None,
+        deterministic: bool = True,
+    ) -> tuple[np.ndarray, Any]:
         """Return (action, state) for the env's current step."""
         u = self.split(**split_inputs(self.env))
         if self.env.control == "split":

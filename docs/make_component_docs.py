@@ -1,6 +1,6 @@
 """Write docs/components/*.md and docs/envs.md from the code (run after changing either).
 
-    .venv/bin/python docs/make_component_docs.py [--out DIR] [--check]
+    .venv/bin/python docs/make_component_docs.py [--out DIR] [--check | --figures]
 
 Every page is generated, so it cannot drift from the code:
 
@@ -15,8 +15,18 @@ Every page is generated, so it cannot drift from the code:
   constructors' signatures, the observation names from ``env.unwrapped.obs_names``, and
   the info and reward-term keys of one real step of each env.
 
+* each component page has a "Validation figures" section: PNGs drawn from the model
+  (with ``hev_gym.plots`` where a map exists) and a one-line caption naming the thesis
+  figure or table it checks, with the model's values beside the thesis's.
+
+Without a flag the markdown is written (fast; the captions' numbers are recomputed).
+``--figures`` also draws the PNGs under ``docs/components/figures/`` (dpi 90, each below
+150 kB; a few seconds) and removes the ones no page embeds any more. Their bytes are not
+compared anywhere (they may differ between matplotlib versions); only the markdown is.
+
 ``--check`` writes nothing and exits 1 if a page on disk differs from what the code gives
-now (``tests/test_docs.py`` does the same in a temporary directory).
+now, or if a figure a page embeds is missing (``tests/test_docs.py`` compares the pages
+in a temporary directory and checks the committed figures' presence and size).
 """
 
 from __future__ import annotations
@@ -33,6 +43,7 @@ import re
 import sys
 import textwrap
 import unicodedata
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
@@ -669,12 +680,739 @@ def component_page(page: Page) -> str:
         run_example(page.example),
         "```",
         "",
-        "## Tests",
-        "",
     ]
+    lines += figures_section(page, figures_of(page.slug))
+    lines += ["## Tests", ""]
     lines += [f"- [{t}](../../{t})" for t in page.tests]
     lines += ["", "## Deviations from the thesis", ""] + deviation_links(page) + [""]
     return "\n".join(lines)
+
+
+# --------------------------------------------------------------------------- validation figures
+
+FIGURE_DIR = "components/figures"
+"""Where the validation PNGs go, relative to the docs directory."""
+FIGURE_DPI = 90
+FIGURE_MAX_BYTES = 150_000
+"""Each PNG must stay below this (tests/test_docs.py checks the committed ones)."""
+FIGURES_MAX_TOTAL_BYTES = 2_000_000
+
+
+@dataclasses.dataclass
+class Figure:
+    """One validation figure of a component page.
+
+    The caption is computed from the model every time the pages are generated (it is part
+    of the markdown, so ``--check`` sees it); ``draw`` is only called with ``--figures``.
+    """
+
+    file: str
+    """PNG file name under docs/components/figures/."""
+    alt: str
+    caption: str
+    """One line: what is drawn, the thesis figure/table it checks, model vs thesis values."""
+    draw: Any
+    """() -> matplotlib Figure."""
+
+
+def _plt() -> Any:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+@contextlib.contextmanager
+def _caught_plot() -> Iterator[list[Any]]:
+    """Yield a list that receives the figure a ``hev_gym.plots`` map function draws.
+
+    Those functions end with ``plots._save(fig, path)``; it is swapped here for one that
+    keeps the figure open, so the page can add the thesis's values to the package's own
+    map and save it at the docs' size.
+    """
+    from hev_gym import plots
+
+    caught: list[Any] = []
+    saved = plots._save
+    plots._save = lambda fig, path: caught.append(fig) or Path(path)
+    try:
+        yield caught
+    finally:
+        plots._save = saved
+
+
+def save_figure(fig: Any, path: Path) -> int:
+    """Write ``fig`` as a PNG (dpi FIGURE_DPI, no version metadata), close it; return its size."""
+    plt = _plt()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.tight_layout()
+    fig.savefig(path, dpi=FIGURE_DPI, metadata={"Software": None})
+    plt.close(fig)
+    size = path.stat().st_size
+    if size >= FIGURE_MAX_BYTES:
+        raise SystemExit(f"{path.name} is {size} bytes; a docs figure must stay below {FIGURE_MAX_BYTES}")
+    return size
+
+
+def _rpm(w_rad_s: Any) -> Any:
+    from hev_gym.constants import RAD_S_TO_RPM
+
+    return w_rad_s * RAD_S_TO_RPM
+
+
+# thesis values the figures check (T8 text of §11.4, T4, Fig. 21, §10.3, Fig. 84/91/98)
+T8_MAX_TORQUE = (261.1, 2600.0)  # N·m at rpm
+T8_MAX_POWER = (99.92, 4400.0)  # kW at rpm
+T8_MAX_ETA_TI = 0.4324
+T4 = {"torque_Nm": 595.0, "base_rpm": 2500.0, "power_kW": 156.0, "bus_power_kW": 163.0, "bus_current_A": 272.0}
+FIG21_REGEN_MAX_NM = 2000.0
+T5_RPM = (2550.0, 4950.0, 7500.0)
+T5_LOSSES_KW = {  # at 583.3 / 300.5 / 198.3 N·m on the thesis's envelope
+    "copper": (0.757, 0.401, 0.272),
+    "stator_iron": (1.082, 2.692, 4.495),
+    "rotor_iron": (0.386, 0.959, 1.602),
+    "windage_friction": (0.657, 1.276, 1.934),
+}
+T6_C = {"winding_C": (151.8, 104.3, 93.6), "magnet_C": (79.6, 126.4, 168.3)}
+
+
+def ice_figures() -> list[Figure]:
+    """Return the engine's figures: BSFC map with the T8 maxima, full-load torque and power."""
+    import numpy as np
+
+    from hev_gym.components.ice import T8_ENGINE
+    from hev_gym.constants import RPM_TO_RAD_S
+
+    engine = T8_ENGINE.build()
+    s = engine.summary()
+    m_tq, m_tq_rpm = s["max_torque_Nm"], s["max_torque_rpm"]
+    m_p, m_p_rpm = s["max_power_kW"], s["max_power_rpm"]
+    bsfc = np.where(np.isfinite(engine.maps.bsfc_g_kWh) & (engine.maps.torque_Nm > 0), engine.maps.bsfc_g_kWh, np.inf)
+    i, j = np.unravel_index(np.argmin(bsfc), bsfc.shape)
+    best = (float(bsfc[i, j]), float(_rpm(engine.maps.speed_rad_s[j])), float(engine.maps.torque_Nm[i, j]))
+
+    speed_errors = {"torque": m_tq_rpm - T8_MAX_TORQUE[1], "power": m_p_rpm - T8_MAX_POWER[1]}
+    off_names = [f"the {k} peak is {v:+.0f} rpm off" for k, v in speed_errors.items() if abs(v) > 500.0]
+    off = (", ".join(off_names) + ", see the deviations") if off_names else "both peak speeds within 500 rpm"
+
+    def torque_at_power(p_kW: float, rpm: float) -> float:
+        return p_kW * 1e3 / (rpm * RPM_TO_RAD_S)
+
+    def bsfc_map():
+        from hev_gym import plots
+
+        with _caught_plot() as caught:
+            plots.engine_bsfc_map(engine, "unused.png", title="T8 engine: BSFC map (thesis Fig. 52)")
+        fig = caught[0]
+        ax = fig.axes[0]
+        ax.plot([T8_MAX_TORQUE[1]], [T8_MAX_TORQUE[0]], "r*", ms=13, mec="k", label="thesis T8: max torque")
+        ax.plot([T8_MAX_POWER[1]], [torque_at_power(*T8_MAX_POWER)], "m*", ms=13, mec="k", label="thesis T8: max power")
+        ax.plot([m_tq_rpm], [m_tq], "ro", ms=7, mfc="none", mew=2, label="model: max torque")
+        ax.plot([m_p_rpm], [torque_at_power(m_p, m_p_rpm)], "mo", ms=7, mfc="none", mew=2, label="model: max power")
+        ax.plot([best[1]], [best[2]], "kX", ms=9, mec="w", label=f"model: min BSFC {best[0]:.0f} g/kWh")
+        ax.set_ylim(0, 1.1 * max(T8_MAX_TORQUE[0], m_tq))  # the package's map stops at the model's maximum
+        ax.legend(loc="lower right", fontsize=7)
+        return fig
+
+    def full_load():
+        plt = _plt()
+        rpm = np.linspace(_rpm(engine.idle_speed_rad_s), _rpm(engine.max_speed_rad_s), 200)
+        w = rpm * RPM_TO_RAD_S
+        tq = engine.max_torque_Nm(w)
+        fig, ax = plt.subplots(figsize=(7, 3.8))
+        ax.plot(rpm, tq, "b-", lw=2, label="model torque")
+        ax.plot([T8_MAX_TORQUE[1]], [T8_MAX_TORQUE[0]], "b*", ms=13, mec="k", label="thesis T8 max torque")
+        ax.plot([m_tq_rpm], [m_tq], "bo", mfc="none", ms=8, mew=2)
+        ax.set_xlabel("engine speed [rpm]")
+        ax.set_ylabel("full-load torque [N·m]", color="b")
+        ax.set_ylim(0, 300)
+        ax2 = ax.twinx()
+        ax2.plot(rpm, tq * w / 1e3, "r-", lw=2, label="model power")
+        ax2.plot([T8_MAX_POWER[1]], [T8_MAX_POWER[0]], "r*", ms=13, mec="k", label="thesis T8 max power")
+        ax2.plot([m_p_rpm], [m_p], "ro", mfc="none", ms=8, mew=2)
+        ax2.set_ylabel("full-load power [kW]", color="r")
+        ax2.set_ylim(0, 120)
+        h1, l1 = ax.get_legend_handles_labels()
+        h2, l2 = ax2.get_legend_handles_labels()
+        ax.legend(h1 + h2, l1 + l2, loc="lower center", fontsize=8)
+        ax.set_title("T8 engine at full throttle (thesis Fig. 50, 51); circles: model maxima")
+        ax.grid(alpha=0.3)
+        return fig
+
+    return [
+        Figure(
+            "ice_bsfc_map.png",
+            "BSFC map of the T8 engine with the thesis's and the model's torque and power maxima",
+            f"BSFC map of the T8 engine, `hev_gym.plots.engine_bsfc_map` — checks thesis Fig. 52 and the "
+            f"T8 maxima of §11.4: max torque {m_tq:.1f} N·m at {m_tq_rpm:.0f} rpm (thesis "
+            f"{T8_MAX_TORQUE[0]} N·m at {T8_MAX_TORQUE[1]:.0f} rpm), max power {m_p:.2f} kW at "
+            f"{m_p_rpm:.0f} rpm (thesis {T8_MAX_POWER[0]} kW at {T8_MAX_POWER[1]:.0f} rpm); the thesis "
+            f"prints no BSFC value (model minimum {best[0]:.0f} g/kWh at {best[1]:.0f} rpm, {best[2]:.0f} N·m).",
+            bsfc_map,
+        ),
+        Figure(
+            "ice_full_load.png",
+            "Full-load torque and power of the T8 engine against speed",
+            f"Full-load torque and power — checks thesis Fig. 50/51 (T8): torque peak {m_tq:.1f} N·m "
+            f"at {m_tq_rpm:.0f} rpm (thesis {T8_MAX_TORQUE[0]} at {T8_MAX_TORQUE[1]:.0f}, "
+            f"{100 * (m_tq / T8_MAX_TORQUE[0] - 1):+.1f} %), power peak {m_p:.2f} kW at {m_p_rpm:.0f} rpm "
+            f"(thesis {T8_MAX_POWER[0]} at {T8_MAX_POWER[1]:.0f}, {100 * (m_p / T8_MAX_POWER[0] - 1):+.1f} %), "
+            f"ηti max {100 * s['max_indicated_efficiency']:.1f} % (thesis {100 * T8_MAX_ETA_TI:.2f} %); "
+            f"{off} (SPEC §7: ±10 %, ±500 rpm).",
+            full_load,
+        ),
+    ]
+
+
+def etm_figures() -> list[Figure]:
+    """Return the T4 motor's figures: efficiency map, torque/power envelope with T4 values."""
+    import numpy as np
+
+    from hev_gym.components.etm import MotorDesign
+    from hev_gym.constants import RPM_TO_RAD_S
+
+    motor = MotorDesign().build(max_shaft_speed_rad_s=7500 * RPM_TO_RAD_S, bus_voltage_V=600.0)
+    s = motor.summary()
+    w = np.linspace(0.0, motor.max_speed_rad_s, 301)
+    w[0] = 1e-3
+    # motoring efficiency inside the envelope (5 % to 100 % of the available torque)
+    torque_grid = np.linspace(0.05, 1.0, 40)[:, None] * motor.max_torque_Nm_at(w[1:])[None, :]
+    eff_peak = float(np.nanmax(motor.efficiency(torque_grid, np.broadcast_to(w[1:], torque_grid.shape))))
+
+    def eff_map():
+        from hev_gym import plots
+
+        with _caught_plot() as caught:
+            plots.motor_efficiency_map(motor, "unused.png", title="T4 motor: efficiency map (thesis Fig. 29)")
+        fig = caught[0]
+        ax = fig.axes[0]
+        ax.plot([T4["base_rpm"]], [T4["torque_Nm"]], "r*", ms=13, mec="k", label="thesis T4: 595 N·m, ωb 2500 rpm")
+        ax.legend(loc="upper right", fontsize=7)
+        return fig
+
+    def envelope():
+        plt = _plt()
+        tmax = motor.max_torque_Nm_at(w)
+        rpm = _rpm(w)
+        fig, ax = plt.subplots(figsize=(7, 3.8))
+        ax.plot(rpm, tmax, "b-", lw=2, label="model torque envelope")
+        ax.axhline(T4["torque_Nm"], color="b", ls=":", lw=1.5, label="thesis T4 Cetm,max 595 N·m")
+        ax.axvline(T4["base_rpm"], color="k", ls=":", lw=1, label="thesis T4 ωb 2500 rpm")
+        ax.set_xlabel("motor speed [rpm]")
+        ax.set_ylabel("torque [N·m]", color="b")
+        ax.set_ylim(0, 700)
+        ax2 = ax.twinx()
+        ax2.plot(rpm, tmax * w / 1e3, "r-", lw=2, label="model shaft power")
+        ax2.plot(rpm, motor.bus_power_W(tmax, w) / 1e3, "m--", lw=1.5, label="model bus power")
+        ax2.axhline(T4["power_kW"], color="r", ls=":", lw=1.5, label="thesis T4 Petm,rated 156 kW")
+        ax2.axhline(T4["bus_power_kW"], color="m", ls="-.", lw=1, label="thesis T4 Pbus,rated 163 kW")
+        ax2.set_ylabel("power [kW]", color="r")
+        ax2.set_ylim(0, 200)
+        h1, l1 = ax.get_legend_handles_labels()
+        h2, l2 = ax2.get_legend_handles_labels()
+        ax.legend(h1 + h2, l1 + l2, loc="lower right", fontsize=7, ncol=2)
+        ax.set_title("T4 motor envelope, 600 V bus (thesis T4)")
+        ax.grid(alpha=0.3)
+        return fig
+
+    def pct(model: float, thesis: float) -> str:
+        return f"{100 * (model / thesis - 1):+.1f} %"
+
+    w5 = np.asarray(T5_RPM) * RPM_TO_RAD_S
+    op5 = motor.operating_point(motor.max_torque_Nm_at(w5), w5)
+    losses5 = {k: np.asarray(v, dtype=float) / 1e3 for k, v in motor.loss_components_W(op5.torque_Nm, w5).items()}
+
+    def t5_t6():
+        plt = _plt()
+        fig, (ax, ax2) = plt.subplots(1, 2, figsize=(8.5, 3.5), gridspec_kw={"width_ratios": [3, 2]})
+        x = np.arange(len(T5_RPM))
+        names = {"copper": "QCu", "stator_iron": "QS,Fe", "rotor_iron": "QR,Fe", "windage_friction": "QWF"}
+        colors = plt.cm.tab10(np.arange(len(names)))
+        width = 0.2
+        for k, (key, label) in enumerate(names.items()):
+            off = (k - 1.5) * width
+            ax.bar(x + off - width / 4, losses5[key], width / 2, color=colors[k], label=f"{label} model")
+            ax.bar(x + off + width / 4, T5_LOSSES_KW[key], width / 2, color=colors[k], alpha=0.45,
+                   hatch="//", edgecolor="k", lw=0.3, label=f"{label} thesis")
+        ax.set_xticks(x, [f"{r:.0f} rpm" for r in T5_RPM])
+        ax.set_ylabel("loss [kW]")
+        ax.set_title("T5 losses on the envelope (hatched: thesis)", fontsize=9)
+        ax.legend(fontsize=6, ncol=2)
+        ax.grid(alpha=0.3, axis="y")
+        for key, label, color in (("winding_C", "Tw", "tab:red"), ("magnet_C", "TPM", "tab:purple")):
+            ax2.plot(T5_RPM, getattr(op5, key), "o-", color=color, label=f"{label} model")
+            ax2.plot(T5_RPM, T6_C[key], "s--", color=color, mfc="none", label=f"{label} thesis")
+        ax2.set_xlabel("motor speed [rpm]")
+        ax2.set_ylabel("temperature [°C]")
+        ax2.set_title("T6 temperatures", fontsize=9)
+        ax2.legend(fontsize=7)
+        ax2.grid(alpha=0.3)
+        return fig
+
+    def triple(model: Any, thesis: tuple[float, ...], fmt: str) -> str:
+        return "/".join(f"{float(v):{fmt}}" for v in model) + " (thesis " + "/".join(f"{v:{fmt}}" for v in thesis) + ")"
+
+    return [
+        Figure(
+            "etm_efficiency_map.png",
+            "Efficiency map of the T4 motor, motoring and generating",
+            f"Efficiency map of the T4 motor (600 V bus, 7500 rpm), `hev_gym.plots.motor_efficiency_map` — "
+            f"checks thesis Fig. 29 (shape; the thesis prints no efficiency value; model peak "
+            f"{100 * eff_peak:.1f} %) and the T4 corner: {s['max_torque_Nm']:.0f} N·m at "
+            f"{s['base_speed_rpm']:.0f} rpm (thesis {T4['torque_Nm']:.0f} N·m at {T4['base_rpm']:.0f} rpm).",
+            eff_map,
+        ),
+        Figure(
+            "etm_envelope.png",
+            "Torque and power envelope of the T4 motor against speed with the T4 rated values",
+            f"Torque/power envelope — checks T4: Cetm,max {s['max_torque_Nm']:.1f} N·m (thesis 595, "
+            f"{pct(s['max_torque_Nm'], 595.0)}), ωb {s['base_speed_rpm']:.0f} rpm (thesis 2500), "
+            f"Petm,rated {s['max_power_kW']:.1f} kW (thesis 156, {pct(s['max_power_kW'], 156.0)}), "
+            f"Pbus,rated {s['rated_bus_power_kW']:.1f} kW (thesis 163, {pct(s['rated_bus_power_kW'], 163.0)}), "
+            f"Ibus,rated {s['rated_bus_current_A']:.0f} A (thesis 272, {pct(s['rated_bus_current_A'], 272.0)}).",
+            envelope,
+        ),
+        Figure(
+            "etm_t5_t6.png",
+            "Losses and temperatures of the T4 motor at the three T5/T6 speeds, model against thesis",
+            f"`Motor.operating_point` on the envelope at 2550/4950/7500 rpm — checks T5 and T6: torque "
+            f"{triple(op5.torque_Nm, (583.3, 300.5, 198.3), '.1f')} N·m; QCu "
+            f"{triple(losses5['copper'], T5_LOSSES_KW['copper'], '.3f')} kW, QS,Fe "
+            f"{triple(losses5['stator_iron'], T5_LOSSES_KW['stator_iron'], '.3f')} kW, QR,Fe "
+            f"{triple(losses5['rotor_iron'], T5_LOSSES_KW['rotor_iron'], '.3f')} kW, QWF "
+            f"{triple(losses5['windage_friction'], T5_LOSSES_KW['windage_friction'], '.3f')} kW; Tw "
+            f"{triple(op5.winding_C, T6_C['winding_C'], '.1f')} °C, TPM "
+            f"{triple(op5.magnet_C, T6_C['magnet_C'], '.1f')} °C (the differences are discussed in the deviations).",
+            t5_t6,
+        ),
+    ]
+
+
+def battery_figures() -> list[Figure]:
+    """Return the Fig. 34-style discharge curves of one IFP1865140A-9 cell."""
+    import numpy as np
+
+    from hev_gym.components.battery import BatteryDesign
+
+    pack = BatteryDesign().build()
+    cell = pack.cell
+    c_rates = (0.0, 1.0, 3.0, 5.0)
+    soc = np.linspace(0.99, 0.02, 300)
+    u = {c: pack.cell_voltage_V(soc, c * cell.capacity_Ah) for c in c_rates}
+    u_mid = float(cell.open_circuit_voltage_at_V(0.5))
+    drop_1c = float(u[0.0][0] - u[1.0][0])
+    monotonic = all(bool(np.all(np.diff(u[c]) < 0)) for c in c_rates)
+    slope = {x: float(np.gradient(cell.open_circuit_voltage_at_V(np.array([x - 1e-3, x, x + 1e-3])), 1e-3)[1])
+             for x in (0.1, 0.5)}
+
+    def discharge():
+        plt = _plt()
+        fig, ax = plt.subplots(figsize=(6.5, 3.8))
+        for c in c_rates:
+            label = "open circuit" if c == 0 else f"{c:g}C ({c * cell.capacity_Ah:.1f} A)"
+            ax.plot((1 - soc) * cell.capacity_Ah, u[c], lw=2, label=label)
+        ax.set_xlabel("discharged capacity [Ah]")
+        ax.set_ylabel("cell voltage Uc [V]")
+        ax.set_ylim(2.4, 3.5)
+        ax.set_title("IFP1865140A-9 cell, combined model (64), T7 (thesis Fig. 34)")
+        ax.legend(loc="lower left", fontsize=8)
+        ax.grid(alpha=0.3)
+        return fig
+
+    return [
+        Figure(
+            "battery_discharge.png",
+            "Discharge curves of one IFP1865140A-9 cell at 0, 1, 3 and 5C",
+            f"Constant-current discharge curves of one cell, `Battery.cell_voltage_V` with the T7 "
+            f"parameters — checks the shape of thesis Fig. 34 (SPEC §7; the thesis prints no "
+            f"voltage): {'monotonic' if monotonic else 'NOT monotonic'} fall, dUc/dSOC "
+            f"{slope[0.1]:.2f} V at SOC 0.1 against {slope[0.5]:.2f} V at 0.5 (steepest near empty), "
+            f"lower at higher current; plateau {u_mid:.3f} V at SOC 0.5, ohmic drop "
+            f"{1000 * drop_1c:.0f} mV at 1C (Rc = {cell.resistance_ohm} Ω, T7).",
+            discharge,
+        ),
+    ]
+
+
+def power_electronics_figures() -> list[Figure]:
+    """Return the DC/DC and VSI efficiency against power, and the duty ratio (70)."""
+    import numpy as np
+
+    from hev_gym.components.power_electronics import PowerElectronicsDesign
+
+    pe = PowerElectronicsDesign().build()
+    p_bus = np.linspace(-150e3, 150e3, 301)
+    p_bus = p_bus[p_bus != 0.0]
+    bat = pe.battery_power_W(p_bus)
+    eta_dcdc = np.where(p_bus > 0, p_bus / bat, bat / p_bus)  # output over input
+    ac = pe.vsi_ac_power_for_bus_power_W(p_bus)
+    eta_vsi = np.where(p_bus > 0, ac / p_bus, p_bus / ac)
+    boost = float(eta_dcdc[p_bus > 0].mean())
+    buck = float(eta_dcdc[p_bus < 0].mean())
+    vsi = float(eta_vsi.mean())
+    lo_V, hi_V = pe.design.battery_voltage_range_V
+
+    def draw():
+        plt = _plt()
+        fig, (ax, ax2) = plt.subplots(1, 2, figsize=(8, 3.4), gridspec_kw={"width_ratios": [3, 2]})
+        ax.plot(p_bus / 1e3, 100 * eta_dcdc, "b-", lw=2, label="DC/DC (boost > 0, buck < 0)")
+        ax.plot(p_bus / 1e3, 100 * eta_vsi, "r--", lw=2, label="VSI (57)")
+        ax.plot(p_bus / 1e3, 100 * eta_dcdc * eta_vsi, "k:", lw=2, label="battery ↔ motor terminals")
+        ax.set_xlabel("DC-bus power [kW] (> 0 motoring)")
+        ax.set_ylabel("efficiency [%]")
+        ax.set_ylim(80, 100)
+        ax.legend(fontsize=7, loc="lower center")
+        ax.grid(alpha=0.3)
+        ax.set_title("§10.3: 95 % boost, 90 % buck", fontsize=9)
+        u = np.linspace(150.0, 550.0, 200)
+        ax2.plot(u, pe.duty_ratio(u), "b-", lw=2)
+        ax2.axhspan(pe.duty_min, pe.duty_max, color="g", alpha=0.15, label="[ξmin, ξmax]")
+        ax2.set_xlabel("battery voltage [V]")
+        ax2.set_ylabel("duty ratio ξ (70)")
+        ax2.legend(fontsize=7)
+        ax2.grid(alpha=0.3)
+        ax2.set_title(f"Ubus,ref = {pe.bus_voltage_V:.0f} V", fontsize=9)
+        return fig
+
+    return [
+        Figure(
+            "power_electronics_efficiency.png",
+            "DC/DC and VSI efficiency against bus power, and the DC/DC duty ratio against battery voltage",
+            f"Converter efficiencies from `battery_power_W` and `vsi_ac_power_for_bus_power_W` — checks "
+            f"§10.3 and (57): DC/DC {100 * boost:.1f} % in boost (thesis ~95 %), {100 * buck:.1f} % in buck "
+            f"(thesis ~90 %), VSI {100 * vsi:.1f} % both ways (ηVSI 0.95 of (57)); duty ratio (70) "
+            f"in [{pe.duty_min}, {pe.duty_max}] for batteries of {lo_V:.0f}-{hi_V:.0f} V.",
+            draw,
+        ),
+    ]
+
+
+def gearbox_figures() -> list[Figure]:
+    """Return the shift schedule in the (ωsh, kt) plane and the mesh efficiency (88)."""
+    import numpy as np
+
+    from hev_gym.components.gearbox import GearboxDesign
+
+    gb = GearboxDesign().build()
+    d = gb.design
+    kt = np.linspace(0.0, 1.0, 101)
+    w_up = gb.upshift_speed_rad_s(kt)
+    w_dn = gb.downshift_speed_rad_s(kt, np.zeros_like(kt))
+    up_half = float(_rpm(gb.upshift_speed_rad_s(0.5)))
+    rpm_e = np.linspace(d.idle_rpm, d.max_engine_rpm, 100)
+    eta = gb.efficiency(rpm_e / _rpm(1.0), 1.0)
+    # §13.1: "the transmission controller selects the gear ratio corresponding to the curve
+    # just under" the (ωsh, kt) point: between the 2→3 and 3→4 lines at kt = 0.5, from 1st
+    w_up_half = float(gb.upshift_speed_rad_s(0.5))
+    w_sh = 0.5 * (w_up_half / gb.ratios[1] + w_up_half / gb.ratios[2])
+    picked = int(gb.select_gear(1, w_sh, 0.5, 0.0))
+
+    def draw():
+        plt = _plt()
+        fig, (ax, ax2) = plt.subplots(1, 2, figsize=(8.5, 3.6), gridspec_kw={"width_ratios": [3, 2]})
+        colors = plt.cm.viridis(np.linspace(0, 0.9, len(gb.ratios) - 1))
+        for g in range(1, len(gb.ratios)):
+            ax.plot(_rpm(w_up / gb.ratios[g - 1]), kt, "-", color=colors[g - 1], lw=2, label=f"{g}→{g + 1}")
+            ax.plot(_rpm(w_dn / gb.ratios[g - 1]), kt, "--", color=colors[g - 1], lw=1.2)
+        ax.set_xlabel("motor-shaft speed ωsh [rpm]")
+        ax.set_ylabel("throttle kt [-]")
+        ax.set_title("up-shift (solid) and down-shift (dashed) lines", fontsize=9)
+        ax.legend(fontsize=7, loc="lower right", title="up-shift", title_fontsize=7)
+        ax.grid(alpha=0.3)
+        ax2.plot(rpm_e, 100 * eta, "b-", lw=2)
+        ax2.set_xlabel("engine speed ωt [rpm]")
+        ax2.set_ylabel("ηgb in motoring [%] (88)")
+        ax2.grid(alpha=0.3)
+        ax2.set_title("mesh efficiency", fontsize=9)
+        return fig
+
+    ratios = ", ".join(f"{r:g}" for r in gb.ratios)
+    return [
+        Figure(
+            "gearbox_shift_schedule.png",
+            "Shift schedule of the six-speed gearbox in the shaft-speed/throttle plane, and its efficiency",
+            f"Shift lines from `upshift_speed_rad_s`/`downshift_speed_rad_s` for ratios {ratios} — "
+            f"checks §13.1 / Fig. 57 (kt,min {d.throttle_min}, kt,max {d.throttle_max}, ωt,min "
+            f"{d.min_shift_rpm:g} rpm, ωt,max {d.max_shift_rpm:g} rpm; the figure itself is not in the text): "
+            f"at kt = 0.5 the box up-shifts at {up_half:.0f} rpm of engine speed, and a point between the "
+            f"2→3 and 3→4 lines selects gear {picked} from 1st (§13.1: the gear of the curve just under "
+            f"the point, 3); (88) gives ηgb "
+            f"{100 * float(eta[0]):.1f} % at {d.idle_rpm:g} rpm to {100 * float(eta[-1]):.1f} % at "
+            f"{d.max_engine_rpm:g} rpm.",
+            draw,
+        ),
+    ]
+
+
+def differential_figures() -> list[Figure]:
+    """Return the torque split against the rack (vectoring) and the wheel-speed difference (LSD)."""
+    import numpy as np
+
+    from hev_gym.components.differential import DifferentialDesign
+
+    vec = DifferentialDesign(mode="vectoring").build()
+    lsd = DifferentialDesign(mode="lsd").build()
+    rack_m = np.linspace(-0.06, 0.06, 241)
+    axle = 1000.0
+    left, _ = vec.split(axle, rack_m, 40.0, 40.0)
+    dw = np.linspace(-5.0, 5.0, 201)
+    l_lsd, _ = lsd.split(axle, 0.0, 40.0 + dw / 2, 40.0 - dw / 2)
+    max_share = float(left.max() / axle)
+    sat_mm = 1000.0 * vec.design.max_transfer / (vec.design.vectoring_gain_per_mm / 100.0 * 1000.0)
+
+    def draw():
+        plt = _plt()
+        fig, (ax, ax2) = plt.subplots(1, 2, figsize=(8, 3.4))
+        ax.plot(1000 * rack_m, 100 * left / axle, "b-", lw=2, label="left (outer in a right turn)")
+        ax.plot(1000 * rack_m, 100 * (axle - left) / axle, "r--", lw=2, label="right")
+        ax.axhline(90, color="k", ls=":", lw=1, label="thesis: 90 % / 10 % limit")
+        ax.axhline(10, color="k", ls=":", lw=1)
+        ax.set_xlabel("rack displacement Δrp [mm] (> 0 right turn)")
+        ax.set_ylabel("share of Cw [%]")
+        ax.set_title("torque vectoring (91)(92)", fontsize=9)
+        ax.legend(fontsize=7)
+        ax.grid(alpha=0.3)
+        ax2.plot(dw, 100 * l_lsd / axle, "b-", lw=2, label="left")
+        ax2.plot(dw, 100 * (axle - l_lsd) / axle, "r--", lw=2, label="right")
+        ax2.set_xlabel("ωw,l − ωw,r [rad/s]")
+        ax2.set_ylabel("share of Cw [%]")
+        ax2.set_title("limited slip (§14.1)", fontsize=9)
+        ax2.legend(fontsize=7)
+        ax2.grid(alpha=0.3)
+        return fig
+
+    return [
+        Figure(
+            "differential_split.png",
+            "Rear torque split against rack displacement (vectoring) and wheel-speed difference (LSD)",
+            f"`Differential.split` of a 1000 N·m axle torque — checks (91)(92) and Fig. 61: tvec = kvec·|Δrp| "
+            f"with kvec {vec.design.vectoring_gain_per_mm} %/mm, saturating at tvec,max "
+            f"{vec.design.max_transfer} from {sat_mm:.1f} mm, i.e. {100 * max_share:.0f} % / "
+            f"{100 - 100 * max_share:.0f} % (thesis: at most 90 % / 10 %); the LSD moves up to "
+            f"{100 * lsd.design.lsd_transfer:.0f} % of Cw to the slower wheel.",
+            draw,
+        ),
+    ]
+
+
+def brakes_figures() -> list[Figure]:
+    """Return the brake torques against the pedal and the regenerative blend (29)."""
+    import numpy as np
+
+    from hev_gym.components.brakes import BrakeDesign
+
+    brakes = BrakeDesign().build()
+    d = brakes.design
+    kb = np.linspace(0.0, 1.0, 201)
+    front, rear = brakes.torques_Nm(kb)
+    regen, rear_disc = brakes.blend_regen(rear, FIG21_REGEN_MAX_NM)
+    kb_full_regen = FIG21_REGEN_MAX_NM / brakes.max_rear_axle_Nm
+    total_max = 2 * brakes.max_front_per_wheel_Nm + brakes.max_rear_axle_Nm
+
+    def draw():
+        plt = _plt()
+        fig, (ax, ax2) = plt.subplots(1, 2, figsize=(8, 3.4))
+        ax.plot(kb, 2 * front, "b-", lw=2, label="front axle (2 discs) (26)")
+        ax.plot(kb, rear, "r-", lw=2, label="rear axle demand (28)")
+        ax.plot(kb, 2 * front + rear, "k--", lw=1.5, label="total")
+        ax.set_xlabel("brake pedal kb [-]")
+        ax.set_ylabel("braking torque [N·m]")
+        ax.set_title("pedal → disc torques (25)-(28)", fontsize=9)
+        ax.legend(fontsize=7)
+        ax.grid(alpha=0.3)
+        ax2.stackplot(kb, regen, 2 * rear_disc, colors=["tab:green", "tab:red"], alpha=0.7,
+                      labels=["regenerative, ETM (29a)", "rear discs (29b)"])
+        ax2.axhline(FIG21_REGEN_MAX_NM, color="k", ls=":", lw=1, label="Cb,e,max 2000 N·m (Fig. 21)")
+        ax2.set_xlabel("brake pedal kb [-]")
+        ax2.set_ylabel("rear-axle torque [N·m]")
+        ax2.set_title("regenerative blend on the rear axle (29)", fontsize=9)
+        ax2.legend(fontsize=7, loc="upper left")
+        ax2.grid(alpha=0.3)
+        return fig
+
+    return [
+        Figure(
+            "brakes_blend.png",
+            "Brake torques against the pedal and the regenerative/friction split of the rear axle",
+            f"`Brakes.torques_Nm` and `Brakes.blend_regen` — checks (25)-(29) with (27) µb "
+            f"{d.pad_friction}, Ab {d.pad_area_m2 * 1e4:g} cm²: at kb = 1, {brakes.max_front_per_wheel_Nm:.0f} N·m "
+            f"per front disc and {brakes.max_rear_axle_Nm:.0f} N·m on the rear axle ({total_max:.0f} N·m in all); "
+            f"with the Cb,e,MAX = {FIG21_REGEN_MAX_NM:.0f} N·m of thesis Fig. 21 the ETM takes the whole rear "
+            f"demand up to kb = {kb_full_regen:.3f}, the discs only the rest (29b).",
+            draw,
+        ),
+    ]
+
+
+def aero_figures() -> list[Figure]:
+    """Return the drag, downforce and drag power against speed."""
+    import numpy as np
+
+    from hev_gym.components.aero import AeroDesign
+
+    aero = AeroDesign().build()
+    d = aero.design
+    v_kmh = np.linspace(0.0, 250.0, 126)
+    v = v_kmh / 3.6
+    drag, _, lift, _ = aero.forces(v, np.zeros_like(v))
+    at = {k: aero.forces(k / 3.6, 0.0) for k in (100.0, 200.0)}
+    p200 = float(aero.drag_power_W(200.0 / 3.6)) / 1e3
+
+    def draw():
+        plt = _plt()
+        fig, ax = plt.subplots(figsize=(6.5, 3.6))
+        ax.plot(v_kmh, drag, "r-", lw=2, label="drag (96)+(99)")
+        ax.plot(v_kmh, -lift, "b-", lw=2, label="downforce −Laero (98), wing Cz,add = −2")
+        ax.set_xlabel("speed [km/h]")
+        ax.set_ylabel("force [N]")
+        ax2 = ax.twinx()
+        ax2.plot(v_kmh, aero.drag_power_W(v) / 1e3, "k:", lw=1.5, label="drag power")
+        ax2.set_ylabel("drag power [kW]")
+        h1, l1 = ax.get_legend_handles_labels()
+        h2, l2 = ax2.get_legend_handles_labels()
+        ax.legend(h1 + h2, l1 + l2, fontsize=8, loc="upper left")
+        ax.set_title("E63 body with the T14 wing (§15)", fontsize=10)
+        ax.grid(alpha=0.3)
+        return fig
+
+    return [
+        Figure(
+            "aero_forces.png",
+            "Aerodynamic drag, downforce and drag power against speed",
+            f"`Aero.forces` — checks (96)-(99) with Cx {d.drag_coefficient}, Sx {d.frontal_area_m2} m², "
+            f"Cz,add {d.addon_lift_coefficient} (T14): at 100 km/h drag {float(at[100.0][0]):.0f} N and "
+            f"downforce {-float(at[100.0][2]):.0f} N, at 200 km/h {float(at[200.0][0]):.0f} N and "
+            f"{-float(at[200.0][2]):.0f} N ({p200:.1f} kW of drag power); the thesis prints no force "
+            "values, so this checks the v² laws and that the T14 wing gives net downforce.",
+            draw,
+        ),
+    ]
+
+
+def tire_figures() -> list[Figure]:
+    """Return the pure-slip Fx(κ) and Fy(α) curves for a few loads."""
+    import numpy as np
+
+    from hev_gym.components.tire import TireDesign
+
+    tire = TireDesign().build()
+    loads_N = (1000.0, 2000.0, 4000.0, 6000.0)
+    kappa = np.linspace(0.0, 0.4, 161)
+    alpha_deg = np.linspace(0.0, 20.0, 161)
+    kp, ap = tire.peak_slips(1000.0)
+    fx1, fy1 = float(tire.max_longitudinal_N(1000.0)), float(tire.max_lateral_N(1000.0))
+    fx6, fy6 = float(tire.max_longitudinal_N(6000.0)), float(tire.max_lateral_N(6000.0))
+
+    def draw():
+        plt = _plt()
+        fig, (ax, ax2) = plt.subplots(1, 2, figsize=(8, 3.4), sharey=True)
+        for fz in loads_N:
+            ax.plot(100 * kappa, tire.pure_longitudinal_N(kappa, fz), lw=2, label=f"Fz = {fz / 1e3:g} kN")
+            ax2.plot(alpha_deg, tire.pure_lateral_N(np.deg2rad(alpha_deg), fz), lw=2, label=f"Fz = {fz / 1e3:g} kN")
+        ax.set_xlabel("longitudinal slip κ [%]")
+        ax.set_ylabel("force [N]")
+        ax.set_title("Fx (thesis Fig. 13)", fontsize=9)
+        ax2.set_xlabel("slip angle α [°]")
+        ax2.set_title("Fy (thesis Fig. 14)", fontsize=9)
+        ax2.legend(fontsize=7, loc="lower right")
+        for a in (ax, ax2):
+            a.grid(alpha=0.3)
+        return fig
+
+    return [
+        Figure(
+            "tire_pure_slip.png",
+            "Pure-slip longitudinal and lateral tyre force for four loads",
+            f"`Tire.pure_longitudinal_N` / `pure_lateral_N` (Bakker, Nyborg & Pacejka 1987 set) — checks "
+            f"thesis Fig. 13/14 (drawn at Fvert = 1 kN, ζw = 0; no values in the text): at 1 kN the "
+            f"peaks are Fx {fx1:.0f} N at κ {100 * float(kp):.1f} % and Fy {fy1:.0f} N at α "
+            f"{np.rad2deg(float(ap)):.1f}°, at 6 kN Fx {fx6:.0f} N and Fy {fy6:.0f} N (peak Fx/Fz "
+            f"{fx1 / 1000.0:.2f} → {fx6 / 6000.0:.2f}: the friction falls with load).",
+            draw,
+        ),
+    ]
+
+
+def fuel_tank_figures() -> list[Figure]:
+    """Return no figure: the tank is linear in the fuel used (85), a plot would be a straight line."""
+    return []
+
+
+def fuel_tank_note() -> str:
+    """Return the one-line validation of the tank (the values of Fig. 84/91/98 and (85)(86))."""
+    from hev_gym.components.fuel_tank import FuelTankDesign
+    from hev_gym.constants import GASOLINE_LHV_J_KG
+
+    tank = FuelTankDesign().build()
+    return (
+        f"No figure: the tank is linear in the fuel used (85). Checked values: a full "
+        f"{tank.design.capacity_L:g} L tank holds {tank.design.mass_kg:.3f} kg (thesis Fig. 84/91/98: "
+        f"30.200 kg of fuel in every optimised vehicle), {float(tank.fuel_energy_J(tank.design.mass_kg)) / 1e6:.0f} MJ "
+        f"at LHV {GASOLINE_LHV_J_KG / 1e6:g} MJ/kg."
+    )
+
+
+FIGURES = {
+    "ice": ice_figures,
+    "etm": etm_figures,
+    "battery": battery_figures,
+    "power_electronics": power_electronics_figures,
+    "gearbox": gearbox_figures,
+    "differential": differential_figures,
+    "brakes": brakes_figures,
+    "aero": aero_figures,
+    "tire": tire_figures,
+}
+"""Page slug -> the function returning its validation figures."""
+FIGURE_NOTES = {"fuel_tank": fuel_tank_note}
+"""Page slug -> a one-line validation note for a page without a figure."""
+
+
+def figures_of(slug: str) -> list[Figure]:
+    """Return the validation figures of one page (captions computed, nothing drawn)."""
+    fn = FIGURES.get(slug)
+    return fn() if fn else []
+
+
+def figures_section(page: Page, figures: list[Figure]) -> list[str]:
+    """Return the markdown lines of a page's "Validation figures" section (empty if none)."""
+    note = FIGURE_NOTES.get(page.slug)
+    if not figures and note is None:
+        return []
+    lines = ["## Validation figures", ""]
+    if figures:
+        lines += [
+            "Drawn from the model by `python docs/make_component_docs.py --figures`; the numbers in "
+            "each caption are recomputed on every run of the generator (so `--check` sees them change).",
+            "",
+        ]
+    for f in figures:
+        lines += [f"![{f.alt}](figures/{f.file})", "", f"*{f.caption}*", ""]
+    if note is not None:
+        lines += [note(), ""]
+    return lines
+
+
+def write_figures(out: Path, slugs: list[str] | None = None) -> dict[str, int]:
+    """Draw the validation figures under ``out/components/figures``; return {file: bytes}.
+
+    PNGs there that no page references any more are removed when every page is drawn.
+    """
+    fig_dir = out / FIGURE_DIR
+    sizes: dict[str, int] = {}
+    for slug in slugs if slugs is not None else list(FIGURES):
+        for f in figures_of(slug):
+            sizes[f.file] = save_figure(f.draw(), fig_dir / f.file)
+    if slugs is None:
+        for stale in sorted(fig_dir.glob("*.png")):
+            if stale.name not in sizes:
+                stale.unlink()
+        total = sum(sizes.values())
+        if total > FIGURES_MAX_TOTAL_BYTES:
+            raise SystemExit(f"the docs figures total {total} bytes; keep them under {FIGURES_MAX_TOTAL_BYTES}")
+    return sizes
 
 
 # --------------------------------------------------------------------------- envs
@@ -937,10 +1675,23 @@ def generate() -> dict[str, str]:
     return pages
 
 
+def referenced_figures(pages: dict[str, str]) -> list[str]:
+    """Return the figure files (relative to docs/) that the generated pages embed."""
+    out = []
+    for rel, text in pages.items():
+        for f in re.findall(r"!\[[^\]]*\]\((figures/[^)\s]+\.png)\)", text):
+            out.append(str(Path(rel).parent / f))
+    return out
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", type=Path, default=ROOT / "docs", help="docs directory to write (default docs/)")
-    ap.add_argument("--check", action="store_true", help="write nothing; exit 1 if a page is out of date")
+    mode = ap.add_mutually_exclusive_group()
+    mode.add_argument("--check", action="store_true",
+                      help="write nothing; exit 1 if a page is out of date or an embedded figure is missing")
+    mode.add_argument("--figures", action="store_true",
+                      help=f"also draw the validation figures (PNG, dpi {FIGURE_DPI}) under {FIGURE_DIR}/")
     args = ap.parse_args(argv)
     pages = generate()
     stale = []
@@ -953,12 +1704,19 @@ def main(argv: list[str] | None = None) -> int:
         path.parent.mkdir(parents=True, exist_ok=True)
         path.write_text(text)
     if args.check:
-        if stale:
-            print("out of date (run `python docs/make_component_docs.py`): " + ", ".join(stale))
+        missing = [f for f in referenced_figures(pages) if not (args.out / f).is_file()]
+        if stale or missing:
+            if stale:
+                print("out of date (run `python docs/make_component_docs.py`): " + ", ".join(stale))
+            if missing:
+                print("missing figures (run `python docs/make_component_docs.py --figures`): " + ", ".join(missing))
             return 1
         print(f"{len(pages)} generated pages are up to date")
         return 0
     print(f"wrote {len(pages)} pages under {args.out}")
+    if args.figures:
+        sizes = write_figures(args.out)
+        print(f"wrote {len(sizes)} figures under {args.out / FIGURE_DIR} ({sum(sizes.values()) / 1e3:.0f} kB)")
     return 0
 
 

@@ -8,6 +8,7 @@ checkout, so `hev-gym bench` needs a clone of the repository, not just the insta
 
 from __future__ import annotations
 
+import argparse
 import importlib.util
 import json
 import time
@@ -71,7 +72,7 @@ def markdown_table(result: dict[str, Any]) -> str:
     return "\n".join(lines)
 
 
-def add_bench_parser(subparsers) -> None:
+def add_bench_parser(subparsers: argparse._SubParsersAction) -> None:
     """Add ``hev-gym bench [--json]``."""
     p = subparsers.add_parser("bench", help="run every benchmark (SPEC §10) and print the figures")
     p.add_argument("--json", action="store_true", help="print the SPEC §10 JSON object")
@@ -79,7 +80,7 @@ def add_bench_parser(subparsers) -> None:
     p.set_defaults(func=cmd_bench)
 
 
-def cmd_bench(args) -> int:
+def cmd_bench(args: argparse.Namespace) -> int:
     """Run the benchmarks; print JSON or a markdown table."""
     r = run_bench(args.vehicle)
     print(json.dumps(r, indent=2) if args.json else markdown_table(r))

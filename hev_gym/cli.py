@@ -9,7 +9,14 @@ import argparse
 import json
 import sys
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    import gymnasium as gym
+    import numpy as np
+
+    from hev_gym.evaluate import Policy
+    from hev_gym.vehicle import Vehicle
 
 
 class UserError(Exception):
@@ -62,7 +69,7 @@ def cmd_info(args: argparse.Namespace) -> int:
     return 0
 
 
-def write_vehicle_plots(vehicle, out: Path) -> list[Path]:
+def write_vehicle_plots(vehicle: Vehicle, out: Path) -> list[Path]:
     """Write the BSFC map, the ETM efficiency map and the mass split of a vehicle."""
     from hev_gym import plots
 
@@ -89,7 +96,7 @@ LAP_POLICIES = ("aecms", "ecms", "rule")
 """Policies `hev-gym lap` runs today (DP needs the known speed profile of HEVCycle-v0)."""
 
 
-def make_policy(name: str, env):
+def make_policy(name: str, env: Any) -> Policy:
     """Return the policy object for a ``--policy`` value: a baseline name or an SB3 model path."""
     if name == "aecms":
         from agents.aecms import AECMSPolicy
@@ -115,7 +122,7 @@ def make_policy(name: str, env):
 
 
 def run_lap(vehicle: str, track: str, policy: str, chassis: str, alpha: float, sets: list[str] | None,
-            plots: str | None = None):
+            plots: str | None = None) -> tuple[dict[str, Any], gym.Env, dict[str, np.ndarray]]:
     """Run one lap and return (result row, env, trace); writes the figures if ``plots``."""
     import gymnasium as gym
 

@@ -9,6 +9,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 
 @dataclass(frozen=True)
@@ -35,7 +36,7 @@ class GridMap2D:
         object.__setattr__(self, "y", y)
         object.__setattr__(self, "values", v)
 
-    def __call__(self, x, y) -> np.ndarray:
+    def __call__(self, x: ArrayLike, y: ArrayLike) -> np.ndarray:
         """Return the interpolated value(s) at ``(x, y)``; inputs broadcast."""
         x = np.asarray(x, dtype=float)
         y = np.asarray(y, dtype=float)
@@ -57,6 +58,6 @@ def _locate(grid: np.ndarray, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return i, t
 
 
-def interp1(x_grid: np.ndarray, y_grid: np.ndarray, x) -> np.ndarray:
+def interp1(x_grid: np.ndarray, y_grid: np.ndarray, x: ArrayLike) -> np.ndarray:
     """Return ``np.interp`` of ``x`` on a 1-D table, clamped at its ends."""
     return np.interp(np.asarray(x, dtype=float), x_grid, y_grid)

@@ -76,6 +76,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from hev_gym.checks import require_range
 from hev_gym.constants import GRAVITY_M_S2
@@ -625,8 +626,8 @@ def _brake(car: _Car, v0: float, dt_s: float, soc: float | None) -> RunTrace:
 
 def tractive_force_N(
     vehicle: Vehicle | VehicleDesign | str,
-    speed_m_s,
-    gear,
+    speed_m_s: ArrayLike,
+    gear: ArrayLike,
     soc: float | None = None,
     dt_s: float = 0.01,
 ) -> np.ndarray:
@@ -647,7 +648,7 @@ def tractive_force_N(
 
 
 def road_load_N(
-    vehicle: Vehicle | VehicleDesign | str, speed_m_s, grade_rad: float = 0.0
+    vehicle: Vehicle | VehicleDesign | str, speed_m_s: ArrayLike, grade_rad: float = 0.0
 ) -> np.ndarray:
     """Return Rroad = Rx,f + Rx,r + m·g·sin α + Daero [N] (103) at steady speed.
 

@@ -7,17 +7,31 @@ their trajectories on them (Fig. 76/89 for the engine, Fig. 77/90 for the motor)
 from __future__ import annotations
 
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
+from numpy.typing import ArrayLike  # noqa: E402
 
 from hev_gym.constants import RAD_S_TO_RPM  # noqa: E402
 
+if TYPE_CHECKING:
+    import gymnasium as gym
 
-def engine_bsfc_map(engine, path: str | Path, points_rpm=None, points_Nm=None, title: str | None = None) -> Path:
+    from hev_gym.components.etm import Motor
+    from hev_gym.components.ice import Engine
+
+
+def engine_bsfc_map(
+    engine: Engine,
+    path: str | Path,
+    points_rpm: ArrayLike | None = None,
+    points_Nm: ArrayLike | None = None,
+    title: str | None = None,
+) -> Path:
     """Write the engine BSFC map with its full-load curve (Fig. 52/76) and return the path.
 
     Args:
@@ -49,7 +63,13 @@ def engine_bsfc_map(engine, path: str | Path, points_rpm=None, points_Nm=None, t
     return _save(fig, path)
 
 
-def motor_efficiency_map(motor, path: str | Path, points_rpm=None, points_Nm=None, title: str | None = None) -> Path:
+def motor_efficiency_map(
+    motor: Motor,
+    path: str | Path,
+    points_rpm: ArrayLike | None = None,
+    points_Nm: ArrayLike | None = None,
+    title: str | None = None,
+) -> Path:
     """Write the motor efficiency map over its envelope, motoring and generating (Fig. 29/77)."""
     w = np.linspace(0.02, 1.0, 80) * motor.max_speed_rad_s
     tmax = motor.max_torque_Nm_at(w)
@@ -92,7 +112,7 @@ def _save(fig, path: str | Path) -> Path:
     return p
 
 
-def lap_figures(env, trace: dict, out: str | Path, prefix: str = "lap") -> list[Path]:
+def lap_figures(env: gym.Env, trace: dict, out: str | Path, prefix: str = "lap") -> list[Path]:
     """Write the per-run figures of SPEC §8 for a finished HEVLap-v0 episode; return paths.
 
     ``trace`` is the per-step trace of :func:`hev_gym.evaluate.run_episode`.
@@ -166,7 +186,7 @@ def lap_figures(env, trace: dict, out: str | Path, prefix: str = "lap") -> list[
     return paths
 
 
-def cycle_figures(env, trace: dict, out: str | Path, prefix: str = "cycle") -> list[Path]:
+def cycle_figures(env: gym.Env, trace: dict, out: str | Path, prefix: str = "cycle") -> list[Path]:
     """Write the per-run figures of a HEVCycle-v0 episode: speed trace, SOC, operating points."""
     out = Path(out)
     u = env.unwrapped

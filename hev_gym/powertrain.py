@@ -24,6 +24,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from hev_gym.constants import GASOLINE_LHV_J_KG
 from hev_gym.psd import adapt_equivalence_factor, equivalent_fuel_rate_kg_s, saturate_split
@@ -78,7 +79,13 @@ class Flows:
     _diff_ratio: float = 1.0
 
 
-def path_limits(vehicle: Vehicle, gear, wheel_speed_rad_s, soc, dt_s: float):
+def path_limits(
+    vehicle: Vehicle,
+    gear: ArrayLike,
+    wheel_speed_rad_s: ArrayLike,
+    soc: ArrayLike,
+    dt_s: float,
+) -> tuple[np.ndarray, ...]:
     """Return (Ct,Max, Ce,Max, Ce,Min) at the axle [N·m] and the engine/shaft speeds.
 
     Ct,Max by (7) with the full-load curve; zero when the engine speed ig·ωsh is below
@@ -124,14 +131,14 @@ def path_limits(vehicle: Vehicle, gear, wheel_speed_rad_s, soc, dt_s: float):
 def solve(
     vehicle: Vehicle,
     *,
-    gear,
-    wheel_speed_rad_s,
-    throttle_pedal,
-    brake_pedal,
-    split,
-    soc,
+    gear: ArrayLike,
+    wheel_speed_rad_s: ArrayLike,
+    throttle_pedal: ArrayLike,
+    brake_pedal: ArrayLike,
+    split: ArrayLike,
+    soc: ArrayLike,
     dt_s: float,
-    limits=None,
+    limits: tuple[np.ndarray, ...] | None = None,
 ) -> Flows:
     """Return the :class:`Flows` of one step; pure and vectorised over its arguments.
 
@@ -259,10 +266,10 @@ def solve(
 def aecms_split(
     vehicle: Vehicle,
     *,
-    gear,
-    wheel_speed_rad_s,
-    throttle_pedal,
-    soc,
+    gear: int,
+    wheel_speed_rad_s: float,
+    throttle_pedal: float,
+    soc: float,
     s: float,
     dt_s: float,
     split_grid: np.ndarray | None = None,

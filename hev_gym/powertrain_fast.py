@@ -44,6 +44,7 @@ from hev_gym.components.etm import VSI_EFFICIENCY
 from hev_gym.constants import GASOLINE_LHV_J_KG
 
 if TYPE_CHECKING:
+    from hev_gym.powertrain import PowertrainState
     from hev_gym.vehicle import Vehicle
 
 _np_log = np.log
@@ -689,7 +690,7 @@ class FastPowertrain:
         soc: float,
         s: float,
         dt_s: float,
-        split_grid=None,
+        split_grid: np.ndarray | None = None,
     ) -> float:
         """Return u* minimising J of (22) over the split grid, as ``powertrain.aecms_split``.
 
@@ -722,7 +723,7 @@ class FastPowertrain:
         soc: float,
         s: float,
         dt_s: float,
-        split_grid=None,
+        split_grid: np.ndarray | None = None,
     ) -> tuple[list[float], list[float]]:
         """Return (the splits u, the A-ECMS cost J [kg/s] of each) as ``powertrain.aecms_split``.
 
@@ -860,7 +861,7 @@ class FastPowertrain:
 
     def select_gear(
         self,
-        state,
+        state: PowertrainState,
         wheel_speed_rad_s: float,
         throttle_pedal: float,
         brake_pedal: float,

@@ -12,6 +12,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from hev_gym.checks import require_int, require_range
 
@@ -51,12 +52,12 @@ class PsdDesign:
 
 
 def saturate_split(
-    demand_Nm,
-    split,
-    electric_max_Nm,
-    electric_min_Nm,
-    thermal_max_Nm,
-):
+    demand_Nm: ArrayLike,
+    split: ArrayLike,
+    electric_max_Nm: ArrayLike,
+    electric_min_Nm: ArrayLike,
+    thermal_max_Nm: ArrayLike,
+) -> tuple[np.ndarray, np.ndarray]:
     """Return (electric_Nm, thermal_Nm) wheel torques after the Fig. 18 saturation logic.
 
     ``demand_Nm`` is Cw ≥ 0, ``split`` u ∈ [-1, 1]. ``electric_max_Nm`` ≥ 0 is Ce,Max
@@ -94,7 +95,12 @@ def adapt_equivalence_factor(s_prev: float, s_prev2: float, soc: float, design: 
     return 0.5 * (s_prev + s_prev2) + design.kp * (design.soc_ref - soc)
 
 
-def equivalent_fuel_rate_kg_s(fuel_rate_kg_s, electrochemical_power_W, s: float, lhv_J_kg: float):
+def equivalent_fuel_rate_kg_s(
+    fuel_rate_kg_s: ArrayLike,
+    electrochemical_power_W: ArrayLike,
+    s: float,
+    lhv_J_kg: float,
+) -> np.ndarray:
     """Return the equivalent fuel rate J of (22).
 
     J = ṁφ + s·P_ec/LHV, with P_ec = −Ebat·dSOC/dt the electrochemical power taken

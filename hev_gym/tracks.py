@@ -38,6 +38,7 @@ from pathlib import Path
 from typing import Any, NamedTuple
 
 import numpy as np
+from numpy.typing import ArrayLike
 from scipy.interpolate import CubicSpline
 from scipy.spatial import cKDTree
 
@@ -205,23 +206,23 @@ class Track:
 
     # ---- geometry queries ------------------------------------------------------------
 
-    def position(self, s_m) -> tuple[np.ndarray, np.ndarray]:
+    def position(self, s_m: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
         """Return the centreline position ``(x_m, y_m)`` at arc length ``s_m``."""
         i, t = self._locate(s_m)
         return self._hermite_xy(i, t)
 
-    def heading_rad(self, s_m) -> np.ndarray:
+    def heading_rad(self, s_m: ArrayLike) -> np.ndarray:
         """Return the centreline heading at ``s_m`` [rad], wrapped to [-π, π)."""
         i, t = self._locate(s_m)
         return _wrap_angle(self._hermite_heading(i, t))
 
-    def curvature_per_m(self, s_m) -> np.ndarray:
+    def curvature_per_m(self, s_m: ArrayLike) -> np.ndarray:
         """Return the signed centreline curvature at ``s_m`` [1/m] (+ for a left turn)."""
         i, t = self._locate(s_m)
         k = self._table.curvature_per_m
         return (1.0 - t) * k[i] + t * k[i + 1]
 
-    def look_ahead(self, s_m, distance_m) -> TrackPoint:
+    def look_ahead(self, s_m: ArrayLike, distance_m: ArrayLike) -> TrackPoint:
         """Return the centreline point ``distance_m`` ahead of ``s_m`` (the target point of (10))."""
         s = np.asarray(s_m, dtype=float) + np.asarray(distance_m, dtype=float)
         i, t = self._locate(s)
@@ -230,7 +231,7 @@ class Track:
         return TrackPoint(s, x, y, _wrap_angle(self._hermite_heading(i, t)),
                           (1.0 - t) * k[i] + t * k[i + 1])
 
-    def turn_radius_ahead(self, s_m, horizon_m) -> np.ndarray:
+    def turn_radius_ahead(self, s_m: ArrayLike, horizon_m: ArrayLike) -> np.ndarray:
         """Return Rturn of (13)(15): the smallest radius of curvature in [s, s + horizon] [m].
 
         A stretch without curvature reports :data:`STRAIGHT_RADIUS_M`; horizons longer
@@ -253,7 +254,12 @@ class Track:
         kmax = np.where(inside, np.maximum(kmax, rows), kmax)
         return 1.0 / np.maximum(kmax, 1.0 / STRAIGHT_RADIUS_M)
 
-    def project(self, x_m, y_m, s_hint=None) -> Projection:
+    def project(
+        self,
+        x_m: ArrayLike,
+        y_m: ArrayLike,
+        s_hint: ArrayLike | None = None,
+    ) -> Projection:
         """Return the nearest centreline point ``(s, lateral_error_m, heading_rad)`` of (x, y).
 
         Without ``s_hint`` the search is global (k-d tree over the table, then Newton)
@@ -286,7 +292,14 @@ class Track:
             s = np.mod(s, self.length_m)
         return Projection(s, lat, _wrap_angle(heading))
 
-    def roadside_distance(self, x_m, y_m, heading_rad, s_hint=None, max_m: float = 300.0) -> np.ndarray:
+    def roadside_distance(
+        self,
+        x_m: ArrayLike,
+        y_m: ArrayLike,
+        heading_rad: ArrayLike,
+        s_hint: ArrayLike | None = None,
+        max_m: float = 300.0,
+    ) -> np.ndarray:
         """Return Lrs of (13): the distance along the car's heading until the ray leaves the road [m].
 
         The straight ray from (x, y) along ``heading_rad`` is marched across the normals
@@ -385,7 +398,7 @@ class Track:
         s_car, lat_car, head_car = self._project_scalar(x, y, float(s_hint))
         return self._march_ray_slices(x, y, float(heading_rad), s_car, lat_car, head_car, max_m)
 
-    def progress(self, s_total_m) -> np.ndarray:
+    def progress(self, s_total_m: ArrayLike) -> np.ndarray:
         """Return the number of laps covered by a total distance ``s_total_m`` (1.0 = one lap)."""
         return np.asarray(s_total_m, dtype=float) / self.length_m
 
@@ -978,7 +991,11 @@ def _load_random(spec: str) -> Track:
 # --------------------------------------------------------------------------------------
 
 
-def rounded_polygon(vertices_m, radii_m, spacing_m: float = 20.0) -> np.ndarray:
+def rounded_polygon(
+    vertices_m: ArrayLike,
+    radii_m: ArrayLike,
+    spacing_m: float = 20.0,
+) -> np.ndarray:
     """Return check-points ``(n, 2)`` [m] along a closed polygon whose corners are circular arcs.
 
     Each vertex j is replaced by an arc of radius ``radii_m[j]`` tangent to both edges

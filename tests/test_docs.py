@@ -97,13 +97,62 @@ def test_github_anchors_of_the_deviation_headings():
     assert GEN.github_anchor("## Battery (§9)", seen) == "battery-9-1"
 
 
+PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
+
+
 def test_generated_docs_are_up_to_date(tmp_path: Path):
+    # only the markdown is compared: the PNGs' bytes may differ between matplotlib builds
     assert GEN.main(["--out", str(tmp_path)]) == 0
     generated = sorted(p.relative_to(tmp_path) for p in tmp_path.rglob("*.md"))
     assert len(generated) >= 13
+    assert not list(tmp_path.rglob("*.png")), "without --figures the generator must draw nothing"
     stale = [str(rel) for rel in generated
              if not (ROOT / "docs" / rel).exists() or (ROOT / "docs" / rel).read_text() != (tmp_path / rel).read_text()]
     assert not stale, f"out of date, run `.venv/bin/python docs/make_component_docs.py`: {stale}"
+    # the figures the pages embed are committed, PNG, small; none is left over
+    pages = {str(rel): (tmp_path / rel).read_text() for rel in generated}
+    figures = GEN.referenced_figures(pages)
+    assert len(figures) >= 10
+    missing = [f for f in figures if not (ROOT / "docs" / f).is_file()]
+    assert not missing, f"run `.venv/bin/python docs/make_component_docs.py --figures`: missing {missing}"
+    total = 0
+    for f in figures:
+        data = (ROOT / "docs" / f).read_bytes()
+        assert data[:8] == PNG_MAGIC, f
+        assert len(data) < GEN.FIGURE_MAX_BYTES == 150_000, f"{f}: {len(data)} bytes"
+        total += len(data)
+    assert total <= GEN.FIGURES_MAX_TOTAL_BYTES == 2_000_000
+    on_disk = {str(p.relative_to(ROOT / "docs")) for p in (ROOT / "docs" / GEN.FIGURE_DIR).glob("*.png")}
+    assert on_disk == set(figures), f"figures no page embeds: {sorted(on_disk - set(figures))}"
+
+
+def test_every_validation_figure_has_a_thesis_caption():
+    for slug in GEN.FIGURES:
+        figs = GEN.figures_of(slug)
+        assert figs, slug
+        for f in figs:
+            assert f.file.startswith(slug + "_") and f.file.endswith(".png"), f.file
+            assert "\n" not in f.caption and "checks" in f.caption, f.caption
+            assert re.search(r"\bFig\. \d+|\bT\d+\b|\(\d+\)|§\d+", f.caption), f"{f.file}: names no thesis figure/table"
+    # the pages the brief lists all carry figures
+    assert {"ice", "etm", "battery", "tire", "gearbox", "aero", "brakes", "power_electronics",
+            "differential"} <= set(GEN.FIGURES)
+    assert "30.200 kg" in GEN.FIGURE_NOTES["fuel_tank"]()
+
+
+def test_validation_figures_draw_small_pngs(tmp_path: Path):
+    # the two that draw on the package's own maps (hev_gym.plots), at the docs' size
+    sizes = GEN.write_figures(tmp_path, ["ice", "etm"])
+    expected = {f.file for slug in ("ice", "etm") for f in GEN.figures_of(slug)}
+    assert set(sizes) == expected
+    for name, size in sizes.items():
+        data = (tmp_path / GEN.FIGURE_DIR / name).read_bytes()
+        assert data[:8] == PNG_MAGIC and len(data) == size < GEN.FIGURE_MAX_BYTES, name
+
+
+def test_referenced_figures_reads_image_links():
+    pages = {"components/x.md": "![a](figures/x_a.png)\n[not an image](figures/y.png)\n![b](figures/x_b.png)"}
+    assert GEN.referenced_figures(pages) == ["components/figures/x_a.png", "components/figures/x_b.png"]
 
 
 def test_every_component_module_has_a_page():

@@ -36,12 +36,16 @@ from __future__ import annotations
 
 import functools
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import ArrayLike
 
 from hev_gym.checks import require_range
 from hev_gym.constants import GRAVITY_M_S2
+
+if TYPE_CHECKING:
+    from hev_gym.vehicle import Vehicle
 
 # --------------------------------------------------------------------------- design
 
@@ -93,7 +97,7 @@ class LongitudinalChassisDesign:
         require_range("longitudinal.gravity_m_s2", self.gravity_m_s2, 0.0, 30.0, low_open=True)
 
     @classmethod
-    def from_vehicle(cls, vehicle) -> LongitudinalChassisDesign:
+    def from_vehicle(cls, vehicle: Vehicle) -> LongitudinalChassisDesign:
         """Return the design of a built :class:`hev_gym.vehicle.Vehicle`'s 1-D chassis."""
         d = vehicle.design
         aero = vehicle.aero

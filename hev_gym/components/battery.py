@@ -26,6 +26,7 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from hev_gym.checks import require_range
 
@@ -97,7 +98,7 @@ class CellParameters:
         for name in ("k0_V", "k1_V", "k2_V", "k3_V"):
             require_range(f"battery.cell.{name}", getattr(self, name), unit="V")
 
-    def open_circuit_voltage_at_V(self, soc) -> np.ndarray:
+    def open_circuit_voltage_at_V(self, soc: ArrayLike) -> np.ndarray:
         """Return the cell's open-circuit voltage Uc(SOC, Ic = 0) [V] from (64).
 
         The thesis prints (64) as ``Uc0 - Rc·Ic - kc0·SOC - kc1/SOC + kc2·ln SOC +
@@ -281,7 +282,7 @@ class Battery:
 
     # ---- voltages (64), (66)
 
-    def cell_voltage_V(self, soc, cell_current_A) -> np.ndarray:
+    def cell_voltage_V(self, soc: ArrayLike, cell_current_A: ArrayLike) -> np.ndarray:
         """Return the cell terminal voltage Uc [V] of the combined model (64).
 
         Args:
@@ -292,24 +293,24 @@ class Battery:
         # (64) combined model: open-circuit part minus the ohmic drop
         return self.cell.open_circuit_voltage_at_V(soc) - self.cell.resistance_ohm * ic
 
-    def open_circuit_voltage_V(self, soc) -> np.ndarray:
+    def open_circuit_voltage_V(self, soc: ArrayLike) -> np.ndarray:
         """Return the pack open-circuit voltage ncell,s·Uc(SOC, 0) [V] (66)."""
         return self.n_series * self.cell.open_circuit_voltage_at_V(soc)
 
-    def terminal_voltage_V(self, soc, current_A) -> np.ndarray:
+    def terminal_voltage_V(self, soc: ArrayLike, current_A: ArrayLike) -> np.ndarray:
         """Return the pack terminal voltage Ubat [V] at pack current ``current_A`` (>0 discharge)."""
         # (60) branch current, (66) series cells
         ic = np.asarray(current_A, dtype=float) / self.n_parallel
         return self.n_series * self.cell_voltage_V(soc, ic)
 
-    def terminal_power_W(self, soc, current_A) -> np.ndarray:
+    def terminal_power_W(self, soc: ArrayLike, current_A: ArrayLike) -> np.ndarray:
         """Return the terminal power Ubat·Ibat [W] (> 0 delivered to the bus)."""
         i = np.asarray(current_A, dtype=float)
         return self.terminal_voltage_V(soc, i) * i
 
     # ---- power <-> current
 
-    def max_discharge_power_W(self, soc) -> np.ndarray:
+    def max_discharge_power_W(self, soc: ArrayLike) -> np.ndarray:
         """Return the largest terminal power [W] the pack can deliver at this SOC.
 
         It is the power at the smaller of the current limit (67) and the current of
@@ -319,7 +320,7 @@ class Battery:
         i = np.minimum(self.max_current_A, e / (2.0 * self.resistance_ohm))
         return (e - self.resistance_ohm * i) * i
 
-    def max_charge_power_W(self, soc) -> np.ndarray:
+    def max_charge_power_W(self, soc: ArrayLike) -> np.ndarray:
         """Return the largest terminal power [W] (a positive number) the pack can absorb.
 
         It is the power at the charge current limit (67), |I| = Ibat,Max.
@@ -328,7 +329,7 @@ class Battery:
         i = self.max_current_A
         return (e + self.resistance_ohm * i) * i
 
-    def current_for_power(self, power_W, soc) -> np.ndarray:
+    def current_for_power(self, power_W: ArrayLike, soc: ArrayLike) -> np.ndarray:
         """Return the pack current [A] (>0 discharge) that gives terminal power ``power_W``.
 
         Solves (E - Rbat·I)·I = P for the physical (small-magnitude) root, continuous
@@ -352,7 +353,7 @@ class Battery:
 
     # ---- current limits (67) and SOC window
 
-    def current_limits_A(self, soc, dt_s) -> tuple[np.ndarray, np.ndarray]:
+    def current_limits_A(self, soc: ArrayLike, dt_s: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
         """Return ``(max_discharge_A, max_charge_A)``, both >= 0, for one step of ``dt_s``.
 
         Each is the smaller of the current limit (67) and the current that would take
@@ -374,29 +375,29 @@ class Battery:
 
     # ---- SOC (65)
 
-    def soc_derivative_per_s(self, current_A) -> np.ndarray:
+    def soc_derivative_per_s(self, current_A: ArrayLike) -> np.ndarray:
         """Return dSOC/dt [1/s] by (65) with the coulombic efficiencies (>0 discharge current)."""
         i = np.asarray(current_A, dtype=float)
         # (65) ηc = 1/ηd in discharge, ηc in charge; pack charge n‖·Qc
         eta = np.where(i > 0.0, 1.0 / self._eta_discharge, self._eta_charge)
         return -eta * i / self._charge_C
 
-    def next_soc(self, soc, current_A, dt_s) -> np.ndarray:
+    def next_soc(self, soc: ArrayLike, current_A: ArrayLike, dt_s: ArrayLike) -> np.ndarray:
         """Return the SOC after ``dt_s`` seconds at constant ``current_A`` (65)."""
         return np.asarray(soc, dtype=float) + self.soc_derivative_per_s(current_A) * dt_s
 
     # ---- power flows for the energy audit (19)
 
-    def electrochemical_power_W(self, current_A) -> np.ndarray:
+    def electrochemical_power_W(self, current_A: ArrayLike) -> np.ndarray:
         """Return the power taken from the chemistry, -Ebat·dSOC/dt [W] (the (19) integrand)."""
         return -self.energy_J * self.soc_derivative_per_s(current_A)
 
-    def ohmic_loss_W(self, current_A) -> np.ndarray:
+    def ohmic_loss_W(self, current_A: ArrayLike) -> np.ndarray:
         """Return the Joule loss Rbat·I² [W] in the cells' internal resistance (59)."""
         i = np.asarray(current_A, dtype=float)
         return self.resistance_ohm * i * i
 
-    def loss_W(self, soc, current_A) -> np.ndarray:
+    def loss_W(self, soc: ArrayLike, current_A: ArrayLike) -> np.ndarray:
         """Return all pack losses [W]: electrochemical power minus terminal power (>= 0).
 
         Holds ``electrochemical_power_W == terminal_power_W + loss_W``. The loss is the
@@ -404,7 +405,7 @@ class Battery:
         """
         return self.electrochemical_power_W(current_A) - self.terminal_power_W(soc, current_A)
 
-    def coulombic_loss_W(self, soc, current_A) -> np.ndarray:
+    def coulombic_loss_W(self, soc: ArrayLike, current_A: ArrayLike) -> np.ndarray:
         """Return the non-ohmic loss [W]: coulombic efficiency and the Uc,0 - Uc(SOC, 0) gap.
 
         (19) values every unit of SOC at Ebat, i.e. at the rated voltage Uc,0 and through

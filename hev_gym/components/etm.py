@@ -58,6 +58,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from hev_gym.checks import require_int, require_range
 from hev_gym.constants import AMBIENT_C, RAD_S_TO_RPM, RPM_TO_RAD_S
@@ -461,7 +462,7 @@ def _chord(radius_m: float, angle_rad: float) -> float:
 # --------------------------------------------------------------------------- material laws
 
 
-def copper_resistivity_ohm_m(temperature_C):
+def copper_resistivity_ohm_m(temperature_C: ArrayLike) -> np.ndarray:
     """Return σCu(T) = 1.68e-8·(1 + 0.003862·(T - 20)) [Ω·m] (130); vectorised."""
     t = np.asarray(temperature_C, dtype=float)
     return COPPER_RESISTIVITY_20C_OHM_M * (
@@ -469,7 +470,7 @@ def copper_resistivity_ohm_m(temperature_C):
     )  # (130)
 
 
-def magnet_remanence_T(temperature_C):
+def magnet_remanence_T(temperature_C: ArrayLike) -> np.ndarray:
     """Return Br(TPM) [T] of N40UH, linear in temperature (App. A.2, Fig. 112)."""
     t = np.asarray(temperature_C, dtype=float)
     return np.maximum(
@@ -478,7 +479,7 @@ def magnet_remanence_T(temperature_C):
     )
 
 
-def magnet_intrinsic_coercivity_A_m(temperature_C):
+def magnet_intrinsic_coercivity_A_m(temperature_C: ArrayLike) -> np.ndarray:
     """Return HcJ(TPM) [A/m] of N40UH, linear in temperature, not below 0."""
     t = np.asarray(temperature_C, dtype=float)
     return np.maximum(
@@ -488,7 +489,11 @@ def magnet_intrinsic_coercivity_A_m(temperature_C):
     )
 
 
-def magnet_flux_density_T(temperature_C, magnet_thickness_m: float, air_gap_m: float = AIR_GAP_M):
+def magnet_flux_density_T(
+    temperature_C: ArrayLike,
+    magnet_thickness_m: float,
+    air_gap_m: float = AIR_GAP_M,
+) -> np.ndarray:
     """Return BPM [T], the magnet operating point at TPM (138)-(141); vectorised.
 
     The second-quadrant normal curve is two lines (App. A.2): the recoil line
@@ -521,7 +526,7 @@ def _poly(coeffs: tuple[float, float, float], t):
     return coeffs[0] + t * (coeffs[1] + t * coeffs[2])
 
 
-def air_gap_nusselt(taylor, prandtl):
+def air_gap_nusselt(taylor: ArrayLike, prandtl: ArrayLike) -> np.ndarray:
     """Return Nu of the air gap for the modified Taylor number Ta and Pr (153).
 
     Nu = 2 (Ta ≤ 41), 0.212·Ta^0.63·Pr^0.27 (41 < Ta ≤ 100), 0.386·Ta^0.5·Pr^0.27 (Ta > 100):
@@ -1101,7 +1106,7 @@ class Motor:
 
     # -- envelope (34), (50)-(52) -------------------------------------------------------
 
-    def max_torque_Nm_at(self, speed_rad_s) -> np.ndarray:
+    def max_torque_Nm_at(self, speed_rad_s: ArrayLike) -> np.ndarray:
         """Return the motoring envelope Ce,Max(ωsh) [N·m]: Ce,Max,0 up to ωb, then Ce,Max,0·ωb/ωsh.
 
         Constant torque below the base speed, constant power Ce,Max,0·ωb above it (§8.4).
@@ -1109,7 +1114,7 @@ class Motor:
         w = np.asarray(speed_rad_s, dtype=float)
         return self.max_torque_Nm * np.minimum(1.0, self.base_speed_rad_s / np.maximum(w, 1e-300))
 
-    def max_generating_torque_Nm_at(self, speed_rad_s) -> np.ndarray:
+    def max_generating_torque_Nm_at(self, speed_rad_s: ArrayLike) -> np.ndarray:
         """Return the generating envelope magnitude [N·m], equal to the motoring one.
 
         The thesis states the PMSM works as motor or generator "according to the direction
@@ -1120,7 +1125,11 @@ class Motor:
 
     # -- losses and power (map based) ---------------------------------------------------
 
-    def loss_components_W(self, torque_Nm, speed_rad_s) -> dict[str, np.ndarray]:
+    def loss_components_W(
+        self,
+        torque_Nm: ArrayLike,
+        speed_rad_s: ArrayLike,
+    ) -> dict[str, np.ndarray]:
         """Return the motor losses by kind [W]: ``copper``, ``stator_iron``, ``rotor_iron``,
         ``windage_friction`` ((148)-(152), from the maps)."""
         _, w, f = self._map_coords(torque_Nm, speed_rad_s)
@@ -1131,17 +1140,22 @@ class Motor:
             "windage_friction": self._windage(w, f),
         }
 
-    def losses_W(self, torque_Nm, speed_rad_s) -> np.ndarray:
+    def losses_W(self, torque_Nm: ArrayLike, speed_rad_s: ArrayLike) -> np.ndarray:
         """Return the motor losses QCu + QS,Fe + QR,Fe + QWF [W] ≥ 0 (from the maps)."""
         _, w, f = self._map_coords(torque_Nm, speed_rad_s)
         return self._total_loss(w, f)
 
-    def ac_power_W(self, torque_Nm, speed_rad_s) -> np.ndarray:
+    def ac_power_W(self, torque_Nm: ArrayLike, speed_rad_s: ArrayLike) -> np.ndarray:
         """Return the motor-terminal power torque·speed + losses [W] (+ drawn)."""
         t, w, f = self._map_coords(torque_Nm, speed_rad_s)
         return t * w + self._total_loss(w, f)
 
-    def torque_limits_Nm(self, speed_rad_s, bus_power_min_W, bus_power_max_W):
+    def torque_limits_Nm(
+        self,
+        speed_rad_s: ArrayLike,
+        bus_power_min_W: ArrayLike,
+        bus_power_max_W: ArrayLike,
+    ) -> tuple[np.ndarray | float, np.ndarray | float]:
         """Return (t_lo, t_hi) [N·m]: the torque range whose bus power lies in the limits.
 
         Exact for the maps: at a fixed speed the bus power is piecewise linear in torque
@@ -1191,11 +1205,11 @@ class Motor:
             return t_lo.reshape(shape), t_hi.reshape(shape)
         return float(t_lo[0]), float(t_hi[0])
 
-    def vsi_loss_W(self, torque_Nm, speed_rad_s) -> np.ndarray:
+    def vsi_loss_W(self, torque_Nm: ArrayLike, speed_rad_s: ArrayLike) -> np.ndarray:
         """Return the VSI loss [W] ≥ 0 at the operating point (57)."""
         return _vsi_loss_W(self.ac_power_W(torque_Nm, speed_rad_s))
 
-    def bus_power_W(self, torque_Nm, speed_rad_s) -> np.ndarray:
+    def bus_power_W(self, torque_Nm: ArrayLike, speed_rad_s: ArrayLike) -> np.ndarray:
         """Return the DC-bus power [W], + drawn from the bus, - returned to it (57).
 
         Exactly ``torque·speed + losses_W + vsi_loss_W`` (same operations, same order).
@@ -1203,11 +1217,11 @@ class Motor:
         p_ac = self.ac_power_W(torque_Nm, speed_rad_s)
         return p_ac + _vsi_loss_W(p_ac)
 
-    def bus_current_A(self, torque_Nm, speed_rad_s) -> np.ndarray:
+    def bus_current_A(self, torque_Nm: ArrayLike, speed_rad_s: ArrayLike) -> np.ndarray:
         """Return Ibus = Pbus/Ubus [A] (57)."""
         return self.bus_power_W(torque_Nm, speed_rad_s) / self.bus_voltage_V
 
-    def efficiency(self, torque_Nm, speed_rad_s) -> np.ndarray:
+    def efficiency(self, torque_Nm: ArrayLike, speed_rad_s: ArrayLike) -> np.ndarray:
         """Return the motor efficiency ηetm [-] (Fig. 29), VSI excluded.
 
         Motoring: Cetm·ωsh/(Cetm·ωsh + losses). Generating: (|Cetm|·ωsh - losses)/(|Cetm|·ωsh),
@@ -1221,14 +1235,18 @@ class Motor:
             generating = np.maximum(-mech - loss, 0.0) / (-mech)
         return np.where(mech > 0.0, motoring, np.where(mech < 0.0, generating, 0.0))
 
-    def temperatures_C(self, torque_Nm, speed_rad_s) -> tuple[np.ndarray, np.ndarray]:
+    def temperatures_C(
+        self,
+        torque_Nm: ArrayLike,
+        speed_rad_s: ArrayLike,
+    ) -> tuple[np.ndarray, np.ndarray]:
         """Return the steady (winding Tw, magnet TPM) temperatures [°C] (143)-(147), from maps."""
         _, w, f = self._map_coords(torque_Nm, speed_rad_s)
         return self._winding(w, f), self._magnet(w, f)
 
     # -- exact solve ---------------------------------------------------------------------
 
-    def operating_point(self, torque_Nm, speed_rad_s) -> MotorOperatingPoint:
+    def operating_point(self, torque_Nm: ArrayLike, speed_rad_s: ArrayLike) -> MotorOperatingPoint:
         """Return the exactly solved steady operating point (no maps), arrays shaped like the inputs."""
         t, w, _ = self._map_coords(torque_Nm, speed_rad_s)
         shape = t.shape

@@ -17,6 +17,7 @@ import functools
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from hev_gym.checks import require_range
 from hev_gym.constants import GASOLINE_DENSITY_KG_L, GASOLINE_LHV_J_KG
@@ -82,22 +83,22 @@ class FuelTank:
     def __repr__(self) -> str:
         return f"FuelTank({self.design!r})"
 
-    def remaining_kg(self, fuel_used_kg) -> np.ndarray:
+    def remaining_kg(self, fuel_used_kg: ArrayLike) -> np.ndarray:
         """Return the fuel left in the tank [kg] after ``fuel_used_kg`` burnt (never < 0)."""
         used = _require_non_negative("fuel_used_kg", fuel_used_kg)
         # (85) mtank = mφ,0 - mφ, summed over the steps so far
         return np.maximum(self.initial_mass_kg - used, 0.0)
 
-    def is_empty(self, fuel_used_kg) -> np.ndarray:
+    def is_empty(self, fuel_used_kg: ArrayLike) -> np.ndarray:
         """Return True where no fuel is left."""
         return self.remaining_kg(fuel_used_kg) <= 0.0
 
-    def burnable_kg(self, fuel_used_kg, burn_kg) -> np.ndarray:
+    def burnable_kg(self, fuel_used_kg: ArrayLike, burn_kg: ArrayLike) -> np.ndarray:
         """Return the part of a requested burn [kg] the tank can deliver, min(burn, remaining)."""
         burn = _require_non_negative("burn_kg", burn_kg)
         return np.minimum(burn, self.remaining_kg(fuel_used_kg))
 
-    def fuel_mass_after(self, fuel_used_kg, burn_kg) -> np.ndarray:
+    def fuel_mass_after(self, fuel_used_kg: ArrayLike, burn_kg: ArrayLike) -> np.ndarray:
         """Return the tank mass [kg] after burning ``burn_kg`` more (never < 0).
 
         (85) mtank(t) = mφ,0(t) - mφ(t) and (86) mφ,0(t + Δt) = mtank(t): the mass
@@ -109,6 +110,6 @@ class FuelTank:
         # (85) take the burn from the current mass, (86) it becomes the next initial mass
         return before - np.minimum(burn, before)
 
-    def fuel_energy_J(self, fuel_kg) -> np.ndarray:
+    def fuel_energy_J(self, fuel_kg: ArrayLike) -> np.ndarray:
         """Return the chemical energy LHV·mφ [J] of a fuel mass (20)."""
         return GASOLINE_LHV_J_KG * _require_non_negative("fuel_kg", fuel_kg)

@@ -18,6 +18,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from hev_gym.checks import require_range
 
@@ -154,21 +155,21 @@ class PowerElectronics:
 
     # ---- DC/DC converter (69)(70)
 
-    def duty_ratio(self, battery_voltage_V) -> np.ndarray:
+    def duty_ratio(self, battery_voltage_V: ArrayLike) -> np.ndarray:
         """Return the ideal duty ratio ξ = 1 - Ubat/Ubus,ref [-] of (70) (not saturated)."""
         # (70) Ubus = Ubat / (1 - ξ)
         return 1.0 - np.asarray(battery_voltage_V, dtype=float) / self.bus_voltage_V
 
-    def duty_ratio_in_range(self, battery_voltage_V) -> np.ndarray:
+    def duty_ratio_in_range(self, battery_voltage_V: ArrayLike) -> np.ndarray:
         """Return True where the ideal duty ratio lies in [ξmin, ξmax]."""
         xi = self.duty_ratio(battery_voltage_V)
         return (xi >= self.duty_min - _DUTY_TOL) & (xi <= self.duty_max + _DUTY_TOL)
 
-    def converter_loss_W(self, bus_power_W) -> np.ndarray:
+    def converter_loss_W(self, bus_power_W: ArrayLike) -> np.ndarray:
         """Return the DC/DC loss [W] (>= 0) for a bus-side power (>0 motoring)."""
         return self.battery_power_W(bus_power_W) - np.asarray(bus_power_W, dtype=float)
 
-    def battery_power_W(self, bus_power_W) -> np.ndarray:
+    def battery_power_W(self, bus_power_W: ArrayLike) -> np.ndarray:
         """Return the battery-side power [W] for a bus-side power ``bus_power_W``.
 
         Boost (bus power > 0): the battery supplies P/ηboost. Buck (< 0, regeneration):
@@ -178,14 +179,14 @@ class PowerElectronics:
         p = np.asarray(bus_power_W, dtype=float)
         return np.where(p > 0.0, p / self._eta_boost, p * self._eta_buck)
 
-    def bus_power_for_battery_power_W(self, battery_power_W) -> np.ndarray:
+    def bus_power_for_battery_power_W(self, battery_power_W: ArrayLike) -> np.ndarray:
         """Return the bus-side power [W] for a battery-side power (inverse of ``battery_power_W``)."""
         p = np.asarray(battery_power_W, dtype=float)
         return np.where(p > 0.0, p * self._eta_boost, p / self._eta_buck)
 
     # ---- VSI (57)
 
-    def vsi_bus_power_W(self, ac_power_W) -> np.ndarray:
+    def vsi_bus_power_W(self, ac_power_W: ArrayLike) -> np.ndarray:
         """Return the DC-bus power [W] for an AC (motor terminal) power ``ac_power_W``.
 
         (57) ηVSI·Ibus = m̂ᵀ·Iph: motoring (> 0) draws ac/0.95 from the bus, generating
@@ -194,21 +195,29 @@ class PowerElectronics:
         p = np.asarray(ac_power_W, dtype=float)
         return np.where(p > 0.0, p / self._eta_vsi, p * self._eta_vsi)
 
-    def vsi_ac_power_for_bus_power_W(self, bus_power_W) -> np.ndarray:
+    def vsi_ac_power_for_bus_power_W(self, bus_power_W: ArrayLike) -> np.ndarray:
         """Return the AC power [W] for a DC-bus power (inverse of ``vsi_bus_power_W``)."""
         p = np.asarray(bus_power_W, dtype=float)
         return np.where(p > 0.0, p * self._eta_vsi, p / self._eta_vsi)
 
-    def vsi_loss_W(self, ac_power_W) -> np.ndarray:
+    def vsi_loss_W(self, ac_power_W: ArrayLike) -> np.ndarray:
         """Return the VSI loss [W] (>= 0); ``vsi_bus_power_W == ac_power_W + vsi_loss_W``."""
         return self.vsi_bus_power_W(ac_power_W) - np.asarray(ac_power_W, dtype=float)
 
-    def modulation_index(self, phase_voltage_V, bus_voltage_V=None) -> np.ndarray:
+    def modulation_index(
+        self,
+        phase_voltage_V: ArrayLike,
+        bus_voltage_V: ArrayLike | None = None,
+    ) -> np.ndarray:
         """Return m̂VSI = Uph/Ubus [-] of (57) (``bus_voltage_V`` defaults to Ubus,ref)."""
         u_bus = self.bus_voltage_V if bus_voltage_V is None else bus_voltage_V
         return np.asarray(phase_voltage_V, dtype=float) / np.asarray(u_bus, dtype=float)
 
-    def modulation_in_range(self, phase_voltage_V, bus_voltage_V=None) -> np.ndarray:
+    def modulation_in_range(
+        self,
+        phase_voltage_V: ArrayLike,
+        bus_voltage_V: ArrayLike | None = None,
+    ) -> np.ndarray:
         """Return True where the VSI stays in linear modulation, m̂VSI <= √3/(2√2)."""
         return self.modulation_index(phase_voltage_V, bus_voltage_V) <= self.max_modulation
 

@@ -8,9 +8,12 @@ from __future__ import annotations
 
 import argparse
 import json
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from hev_gym.design.space import RATIO_GROUP
+
+if TYPE_CHECKING:
+    from hev_gym.design.optimize import OptimizeResult
 
 
 def add_optimize_parser(subparsers: Any) -> argparse.ArgumentParser:
@@ -78,7 +81,7 @@ def cmd_optimize(args: argparse.Namespace) -> int:
     return 0
 
 
-def format_result(result) -> str:
+def format_result(result: OptimizeResult) -> str:
     """Return the optimisation result as a short text report."""
     row = result.best_row
     status = "completed" if row["completed"] else row["failure"]

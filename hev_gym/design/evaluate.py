@@ -12,9 +12,14 @@ import math
 import time
 from collections.abc import Mapping
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from hev_gym.vehicle import VehicleDesign, load_vehicle
+
+if TYPE_CHECKING:
+    import gymnasium as gym
+
+    from hev_gym.evaluate import Policy
 
 POLICIES = ("aecms", "rule")
 """Built-in policies; any other value is the path of a saved SB3 model (.zip)."""
@@ -52,7 +57,7 @@ def check_chassis(chassis: str) -> str:
     return chassis
 
 
-def make_lap_env(design: VehicleDesign, alpha: float, chassis: str, track: str):
+def make_lap_env(design: VehicleDesign, alpha: float, chassis: str, track: str) -> gym.Env:
     """Return the HEVLap-v0 env that scores ``design`` (split control, SOC(t0) from the design)."""
     import gymnasium as gym
 
@@ -64,7 +69,7 @@ def make_lap_env(design: VehicleDesign, alpha: float, chassis: str, track: str):
     )
 
 
-def make_policy(policy: str, env):
+def make_policy(policy: str, env: Any) -> Policy:
     """Return the policy object for ``policy`` (a built-in name or an SB3 model path)."""
     if policy == "aecms":
         from agents.aecms import AECMSPolicy

@@ -27,6 +27,7 @@ from collections.abc import Mapping, Sequence
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
+from types import ModuleType
 from typing import Any
 
 import numpy as np
@@ -199,7 +200,7 @@ class CandidateEvaluator:
         self.close()
 
 
-def import_ray():
+def import_ray() -> ModuleType:
     """Return the ``ray`` module, or raise ImportError saying how to install it."""
     try:
         import ray

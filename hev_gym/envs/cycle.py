@@ -14,6 +14,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
+from numpy.typing import ArrayLike
 
 from hev_gym.chassis.longitudinal import LongitudinalChassisDesign
 from hev_gym.checks import unknown_name_error
@@ -829,13 +830,18 @@ class HEVCycleEnv(gym.Env):
         return self.batch.n_inner * self.inner_dt
 
     # -- gym API -----------------------------------------------------------------------
-    def reset(self, *, seed: int | None = None, options: dict | None = None):
+    def reset(
+        self,
+        *,
+        seed: int | None = None,
+        options: dict | None = None,
+    ) -> tuple[np.ndarray, dict[str, Any]]:
         super().reset(seed=seed)
         self.batch.reset(np.ones(1, dtype=bool))
         self.done = False
         return self.batch.observe()[0], self._info({}, terminated=False)
 
-    def step(self, action):
+    def step(self, action: ArrayLike) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         if self.done:
             raise RuntimeError("step() called after the episode ended; call reset()")
         pedal, split = split_action(
@@ -949,7 +955,7 @@ def cycle_result_row(env: HEVCycleEnv, info: dict[str, Any], wall_s: float) -> d
 
 
 # -- action handling shared with the vector env -------------------------------------------
-def check_action(action, shape: tuple[int, ...], control: str) -> np.ndarray:
+def check_action(action: ArrayLike, shape: tuple[int, ...], control: str) -> np.ndarray:
     """Return the action as float64, clipped to [-1, 1]; raise ``ValueError`` on a wrong
     shape or NaN/inf (naming the offending value)."""
     a = np.asarray(action, dtype=np.float64)

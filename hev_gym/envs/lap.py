@@ -9,6 +9,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
+from numpy.typing import ArrayLike
 
 from hev_gym.chassis.base import WheelCommand, make_chassis
 from hev_gym.checks import unknown_name_error
@@ -238,7 +239,12 @@ class HEVLapEnv(gym.Env):
         self._trace: list[tuple[float, float]] = []
 
     # -- gym API -----------------------------------------------------------------------
-    def reset(self, *, seed: int | None = None, options: dict | None = None):
+    def reset(
+        self,
+        *,
+        seed: int | None = None,
+        options: dict | None = None,
+    ) -> tuple[np.ndarray, dict[str, Any]]:
         super().reset(seed=seed)
         x, y = self.track.position(0.0)
         heading = float(self.track.heading_rad(0.0))
@@ -261,7 +267,7 @@ class HEVLapEnv(gym.Env):
         self._geometry()
         return self._obs(), self._info({})
 
-    def step(self, action):
+    def step(self, action: ArrayLike) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         if self.done:
             raise RuntimeError("step() called after the episode ended; call reset()")
         a = self._check_action(action)
@@ -519,7 +525,7 @@ class HEVLapEnv(gym.Env):
         return np.clip(a, -1.0, 1.0)
 
     # -- rendering ----------------------------------------------------------------------
-    def render(self):
+    def render(self) -> np.ndarray | None:
         if self.render_mode is None:
             return None
         from hev_gym.envs.render import render_frame

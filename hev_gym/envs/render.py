@@ -3,12 +3,17 @@ top-down image of the track, the car and its trace (no GPU or display needed).""
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
+
+if TYPE_CHECKING:
+    from hev_gym.envs.lap import HEVLapEnv
 
 WIDTH, HEIGHT = 480, 360
 
 
-def render_frame(env) -> np.ndarray:
+def render_frame(env: HEVLapEnv) -> np.ndarray:
     """Return an (H, W, 3) uint8 frame of the env's current state."""
     if env.chassis_kind == "mujoco" and getattr(env, "_gl_failed", False) is False:
         frame = _mujoco_frame(env)
@@ -44,7 +49,7 @@ def _mujoco_frame(env) -> np.ndarray | None:
         return None
 
 
-def top_down_frame(env) -> np.ndarray:
+def top_down_frame(env: HEVLapEnv) -> np.ndarray:
     """Return a top-down image: road edges (grey), trace (blue), car (red)."""
     import matplotlib
 
@@ -76,7 +81,7 @@ def top_down_frame(env) -> np.ndarray:
     return img
 
 
-def show_human(env, frame: np.ndarray) -> None:
+def show_human(env: HEVLapEnv, frame: np.ndarray) -> None:
     """Show the scene in ``mujoco.viewer`` where available (passive viewer)."""
     if env.chassis_kind != "mujoco":
         return
@@ -90,7 +95,7 @@ def show_human(env, frame: np.ndarray) -> None:
         env._viewer = None
 
 
-def close_renderers(env) -> None:
+def close_renderers(env: HEVLapEnv) -> None:
     """Close the offscreen renderer and the viewer if open."""
     r = getattr(env, "_renderer", None)
     if r is not None:

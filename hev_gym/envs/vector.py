@@ -15,6 +15,7 @@ import numpy as np
 from gymnasium import spaces
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
+from numpy.typing import ArrayLike
 
 from hev_gym.envs.cycle import (
     CycleBatch,
@@ -150,7 +151,12 @@ class HEVCycleVectorEnv(VectorEnv):
         return self.batch.n_inner * self.inner_dt
 
     # -- gym API -----------------------------------------------------------------------
-    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
+    def reset(
+        self,
+        *,
+        seed: int | None = None,
+        options: dict[str, Any] | None = None,
+    ) -> tuple[np.ndarray, dict[str, Any]]:
         """Reset every sub-env (or those of ``options["reset_mask"]``); return (obs, info)."""
         super().reset(seed=seed)
         mask = np.ones(self.num_envs, dtype=bool)
@@ -163,7 +169,10 @@ class HEVCycleVectorEnv(VectorEnv):
         zeros = self._zero_terms()
         return self.batch.observe(), self._info(zeros, np.zeros(self.num_envs, dtype=bool))
 
-    def step(self, actions):
+    def step(
+        self,
+        actions: ArrayLike,
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
         """Step every sub-env; return batched (obs, rewards, terminated, truncated, info)."""
         n = self.num_envs
         a = check_action(actions, (n, *self.single_action_space.shape), self.control)
@@ -258,7 +267,7 @@ class HEVCycleVectorEnv(VectorEnv):
         """Return the energy audit of every sub-env's episode so far, each (N,)."""
         return self.batch.audit()
 
-    def render(self):
+    def render(self) -> None:
         """Return None: HEVCycle-v0 draws nothing (render_mode is always None)."""
         return None
 
