@@ -263,7 +263,7 @@ class Transitions:
 
 
 def stage_transitions(
-    vehicle, trace: ExogenousTrace, soc_nodes: np.ndarray, splits: np.ndarray
+    vehicle: Any, trace: ExogenousTrace, soc_nodes: np.ndarray, splits: np.ndarray
 ) -> Transitions:
     """Return the fuel [kg] and SOC change of every env step from every SOC node with every
     split, through the env's :func:`path_limits` and :func:`solve` (vectorised)."""
@@ -457,7 +457,7 @@ def soc_grid_for(
     soc_init: float,
     soc_points: int,
     soc_window: tuple[float, float] | None,
-    battery,
+    battery: Any,
     anchor: float | None = None,
 ) -> np.ndarray:
     """Return a uniform SOC grid over the window with ``anchor`` (default ``soc_init``)
@@ -699,7 +699,7 @@ class DPPolicy:
     it holds the last split.
     """
 
-    def __init__(self, env, result: DPResult) -> None:
+    def __init__(self, env: Any, result: DPResult) -> None:
         self.env = env.unwrapped
         if getattr(self.env, "control", None) != "split":
             raise ValueError("DPPolicy replays splits: it needs an env with control='split'")
@@ -710,7 +710,13 @@ class DPPolicy:
             )
         self.result = result
 
-    def predict(self, obs, state=None, episode_start=None, deterministic=True):
+    def predict(
+        self,
+        obs: Any,
+        state: Any = None,
+        episode_start: np.ndarray | None = None,
+        deterministic: bool = True,
+    ) -> tuple[np.ndarray, Any]:
         """Return (action, state): the scheduled split of the env's current step."""
         n = self.result.split_schedule.size
         if self._cycle:

@@ -190,7 +190,7 @@ def compare(
     return out
 
 
-def marginal_fuel_kg_per_soc(result) -> float:
+def marginal_fuel_kg_per_soc(result: Any) -> float:
     """Return λ = ∂(least fuel)/∂SOC_end [kg per unit SOC] of a DP optimum.
 
     Central difference of :meth:`agents.dp.DPResult.fuel_at` at SOC_init ±
@@ -231,7 +231,7 @@ def _l_per_100km(fuel_kg: float, distance_m: float) -> float:
 
 
 def compare_figures(
-    traces: dict[str, dict[str, np.ndarray]], env, out: str | Path, prefix: str = "compare"
+    traces: dict[str, dict[str, np.ndarray]], env: Any, out: str | Path, prefix: str = "compare"
 ) -> list[Path]:
     """Write the comparison figures: speed trace, every policy's SOC, engine and motor
     operating points of every policy on the maps; return the paths."""
@@ -299,7 +299,7 @@ def format_compare_table(rows: list[dict[str, Any]]) -> str:
     return "\n".join("  ".join(c[i].rjust(widths[i]) for i in range(len(c))) for c in cells)
 
 
-def add_compare_parser(subparsers) -> argparse.ArgumentParser:
+def add_compare_parser(subparsers: Any) -> argparse.ArgumentParser:
     """Return the ``compare`` sub-parser added to ``subparsers`` (``func`` = cmd_compare)."""
     p = subparsers.add_parser("compare", help="compare policies on one cycle or track")
     p.add_argument("--vehicle", default="thesis_neutral", help="bundled name or TOML path")

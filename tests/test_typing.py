@@ -35,8 +35,6 @@ EXCLUDED_MODULES = {
 # Modules another engineer is editing: their missing annotations are listed in the lead's
 # report and will be added when that work lands. Empty this set then, so the test covers them.
 PENDING = {
-    "agents.dp",  # being edited by another engineer
-    "hev_gym.compare",  # being edited by another engineer
     "hev_gym.evaluate",  # holds another engineer's uncommitted change (evaluate_policy_seeds)
 }
 
