@@ -4,10 +4,12 @@ T4: p 4, lr 0.4 m, Rir 0.06 m, ePM 0.03 m, Ros 0.16 m, SCu 12 mm², Ubus 600 V, 
 → nc = 23 turns, 24 coils, Cetm,max 595 N·m, ωb 2500 rpm, Petm,rated 156 kW, Pbus,rated
 163 kW, Ibus,rated 272 A (SPEC §7: ±10 %, ±500 rpm).
 
-The torque, power and bus targets are NOT met by the physically consistent reading the model
-uses (400 N·m, −33 %): see ``docs/deviations/etm.md``. The thesis's numbers are a near-constant
-√2 above ours for all three geometries it reports, which the design-scaling test below checks.
-T5/T6 are compared in that note; only their robust features are asserted here.
+The torque, power and bus targets are met within −5 % (569 N·m, 149 kW, 159.5 kW, 266 A)
+with the thesis's amplitude reading of (35)–(45): a strict RMS reading gives 400 N·m
+(−33 %), and the thesis's numbers sit a near-constant √2 above it for all three geometries
+it reports (``THESIS_AMPLITUDE_FACTOR``; see ``docs/deviations/etm.md``), which the
+design-scaling test below checks. T5/T6 are compared in that note; only their robust
+features are asserted here.
 """
 
 from __future__ import annotations
