@@ -1,18 +1,116 @@
-"""Helpers for stable-baselines3 models: load a saved model for any hev_gym env."""
+"""Helpers for stable-baselines3 models: load a saved model (and its card) for any hev_gym env.
+
+A shipped or trained model is ``NAME.zip`` (the SB3 model) with ``NAME.json`` beside it (the
+card written by :mod:`agents.training`), which holds the VecNormalize observation statistics
+the model was trained with. :func:`load_model` returns a policy with the SB3 ``predict``
+signature that normalises observations exactly as VecNormalize did.
+"""
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
+from typing import Any
+
+import numpy as np
 
 
-def load_model(path: str | Path, env=None):
-    """Return the SB3 model saved at ``path`` (PPO or SAC, detected from the file)."""
+class NormalizedPolicy:
+    """An SB3 model behind the observation normalisation of VecNormalize.
+
+    ``predict`` maps obs to clip((obs − mean)/√(var + ε), ±clip) and calls the model's
+    ``predict``; with no statistics it passes the obs through unchanged.
+
+    Attributes:
+        model: the SB3 model (PPO or SAC).
+        card: the model's card (empty when none was found).
+    """
+
+    def __init__(self, model: Any, stats: dict[str, Any] | None = None, card: dict[str, Any] | None = None) -> None:
+        self.model = model
+        self.card = dict(card or {})
+        self.observation_space = model.observation_space
+        self.action_space = model.action_space
+        if stats:
+            self.obs_mean = np.asarray(stats["obs_mean"], dtype=np.float64)
+            self.obs_std = np.sqrt(np.asarray(stats["obs_var"], dtype=np.float64) + float(stats["epsilon"]))
+            self.clip_obs = float(stats["clip_obs"])
+        else:
+            self.obs_mean = self.obs_std = None
+            self.clip_obs = None
+
+    def normalize(self, obs: Any) -> np.ndarray:
+        """Return the observation as the model saw it during training (float32)."""
+        o = np.asarray(obs, dtype=np.float64)
+        if self.obs_mean is None:
+            return o.astype(np.float32)
+        return np.clip((o - self.obs_mean) / self.obs_std, -self.clip_obs, self.clip_obs).astype(np.float32)
+
+    def predict(
+        self,
+        obs: Any,
+        state: Any = None,
+        episode_start: np.ndarray | None = None,
+        deterministic: bool = True,
+    ) -> tuple[np.ndarray, Any]:
+        """Return (action, state) of the model for the (un-normalised) env observation."""
+        return self.model.predict(self.normalize(obs), state=state, episode_start=episode_start,
+                                  deterministic=deterministic)
+
+
+def read_card(path: str | Path) -> dict[str, Any] | None:
+    """Return the card ``NAME.json`` beside ``NAME.zip`` (None when there is none)."""
+    card_path = Path(path).with_suffix(".json")
+    if not card_path.is_file():
+        return None
+    try:
+        return json.loads(card_path.read_text())
+    except json.JSONDecodeError as e:
+        raise ValueError(f"{card_path}: not a valid model card ({e})") from None
+
+
+def load_model(path: str | Path, env: Any = None) -> Any:
+    """Return a policy for the SB3 model saved at ``path`` (PPO or SAC).
+
+    With a card (``NAME.json``) beside the file, the result is a :class:`NormalizedPolicy`
+    that applies the stored observation normalisation; without one, the bare SB3 model.
+    If ``env`` is given, its observation and action shapes must match the model's.
+
+    Raises:
+        ValueError: naming the file, when it is missing, not an SB3 PPO/SAC model, or does
+            not fit ``env``.
+    """
     from stable_baselines3 import PPO, SAC
 
+    path = Path(path)
+    if not path.is_file():
+        raise ValueError(f"{path}: model file not found")
+    card = read_card(path)
+    algos = {"PPO": PPO, "SAC": SAC}
+    order = [PPO, SAC]
+    if card and str(card.get("algorithm", "")).upper() in algos:
+        order = [algos[str(card["algorithm"]).upper()]]
     errors = []
-    for algo in (PPO, SAC):
+    model = None
+    for algo in order:
         try:
-            return algo.load(str(path), env=None, device="cpu")
+            model = algo.load(str(path), env=None, device="cpu")
+            break
         except Exception as e:  # noqa: BLE001 - try the next algorithm, report all
             errors.append(f"{algo.__name__}: {e}")
-    raise ValueError(f"{path}: not a loadable PPO/SAC model ({'; '.join(errors)})")
+    if model is None:
+        raise ValueError(f"{path}: not a loadable PPO/SAC model ({'; '.join(errors)})")
+    if env is not None:
+        for what, mine, theirs in (
+            ("observation", model.observation_space.shape, env.observation_space.shape),
+            ("action", model.action_space.shape, env.action_space.shape),
+        ):
+            if tuple(mine) != tuple(theirs):
+                trained = f" (trained on {card['env_id']} {card.get('env_kwargs', {})})" if card else ""
+                raise ValueError(
+                    f"{path}: the model's {what} shape {tuple(mine)} does not match the env's "
+                    f"{tuple(theirs)}{trained}"
+                )
+    if card is None:
+        return model
+    return NormalizedPolicy(model, card.get("vec_normalize"), card)

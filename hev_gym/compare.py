@@ -151,10 +151,16 @@ def compare(
             policy = DPPolicy(env, dp_result)
         else:
             from agents.sb3 import load_model
+            from hev_gym.evaluate import evaluate_policy_seeds
 
             policy = load_model(name, env)
+            spread = evaluate_policy_seeds(
+                lambda: _make_env(vehicle, cycle, track, chassis), policy, (0, 1, 2)
+            )
         row, runs[name] = run_episode(env, policy, seed=0)
         row["policy"] = name
+        if name.endswith(".zip"):  # learned rows carry ± std over evaluation seeds, n_seeds
+            row.update({k: v for k, v in spread.items() if k.endswith("_std") or k == "n_seeds"})
         rows[name] = row
     out = [rows[n] for n in names]
     pack_J = _pack_energy_J(vehicle)

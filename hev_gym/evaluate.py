@@ -7,6 +7,7 @@ A policy is anything with the SB3 signature
 from __future__ import annotations
 
 import time
+from collections.abc import Callable, Iterable, Sequence
 from typing import Any, Protocol
 
 import numpy as np
@@ -23,10 +24,16 @@ TRACE_KEYS = (
 class Policy(Protocol):
     """Anything that acts like an SB3 model."""
 
-    def predict(self, obs, state=None, episode_start=None, deterministic=True): ...
+    def predict(
+        self,
+        obs: Any,
+        state: Any = None,
+        episode_start: np.ndarray | None = None,
+        deterministic: bool = True,
+    ) -> tuple[np.ndarray, Any]: ...
 
 
-def run_episode(env, policy: Policy, seed: int | None = 0) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
+def run_episode(env: Any, policy: Policy, seed: int | None = 0) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
     """Run one episode; return (the result row of SPEC §6, the per-step trace arrays)."""
     obs, info = env.reset(seed=seed)
     u = env.unwrapped
@@ -51,7 +58,7 @@ def run_episode(env, policy: Policy, seed: int | None = 0) -> tuple[dict[str, An
     return row, arrays
 
 
-def result_row(env, info: dict[str, Any], wall_s: float, episode_return: float) -> dict[str, Any]:
+def result_row(env: Any, info: dict[str, Any], wall_s: float, episode_return: float) -> dict[str, Any]:
     """Return the ``lap --json`` / ``cycle --json`` row of SPEC §6 from the last info."""
     if hasattr(env, "result_row"):  # HEVCycle-v0 builds its own row (cycle, speed RMSE)
         return env.result_row(info, wall_s, episode_return)
@@ -89,3 +96,82 @@ def result_row(env, info: dict[str, Any], wall_s: float, episode_return: float) 
         "soc_corrected_fuel_L_per_100km": fuel_L_per_100km(corrected, dist),
         "wheel_positive_MJ": e["wheel_positive"] / 1e6,
     }
+
+
+SEED_STD_KEYS = ("soc_corrected_fuel_L_per_100km", "fuel_g", "FO", "soc_end", "lap_time_s")
+"""Row entries :func:`evaluate_policy_seeds` also reports as ``*_std``."""
+
+
+def evaluate_policy_seeds(
+    make_env: Callable[[], Any], policy: Policy | Sequence[Policy], seeds: Iterable[int]
+) -> dict[str, Any]:
+    """Return the SPEC §6 row of the mean over evaluation seeds, with ``*_std`` and ``n_seeds``.
+
+    ``make_env()`` builds a fresh env for each run; ``policy`` is one policy, or a list of
+    policies (e.g. one per *training* seed: SB3 models loaded with
+    :func:`agents.sb3.load_model`), each run on every seed of ``seeds``. Numeric entries are
+    averaged over all runs; ``*_std`` (population std, ddof = 0) is given for
+    :data:`SEED_STD_KEYS` present in the rows (``lap_time_s`` only when every lap
+    finished). ``completed`` is True only when every run completed; ``failure`` lists the
+    failures seen (None when there were none). With several policies the row also has
+    ``n_policies`` and ``soc_corrected_fuel_L_per_100km_std_over_policies`` (the spread of
+    the per-policy means: the spread over training seeds) and ``per_policy`` (each
+    policy's mean SOC-corrected fuel).
+
+    Note:
+        HEVLap-v0 and HEVCycle-v0 are deterministic: ``reset(seed)`` only seeds
+        ``np_random``, which the physics never draws from, and the policies evaluate
+        deterministically, so the std over evaluation seeds is 0 by construction (it is not
+        a measure of robustness). The honest spread is over training seeds (pass several
+        policies) or over tracks/cycles.
+
+    Raises:
+        ValueError: no seeds or no policies.
+    """
+    seeds = list(seeds)
+    policies = list(policy) if isinstance(policy, (list, tuple)) else [policy]
+    if not seeds:
+        raise ValueError("evaluate_policy_seeds needs at least one seed")
+    if not policies:
+        raise ValueError("evaluate_policy_seeds needs at least one policy")
+    rows: list[dict[str, Any]] = []
+    per_policy: list[list[float]] = []
+    for p in policies:
+        fuels = []
+        for s in seeds:
+            env = make_env()
+            try:
+                row, _ = run_episode(env, p, seed=s)
+            finally:
+                env.close()
+            rows.append(row)
+            fuels.append(row["soc_corrected_fuel_L_per_100km"])
+        per_policy.append(fuels)
+    out: dict[str, Any] = {}
+    for k, v in rows[0].items():
+        vals = [r.get(k) for r in rows]
+        numeric = all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in vals)
+        if k == "completed":
+            out[k] = all(bool(x) for x in vals)
+        elif k == "failure":
+            seen = sorted({str(x) for x in vals if x is not None})
+            out[k] = ", ".join(seen) if seen else None
+        elif numeric:
+            out[k] = float(np.mean(vals))
+        elif k == "lap_time_s":
+            out[k] = None
+        else:
+            out[k] = v
+    for k in SEED_STD_KEYS:
+        vals = [r.get(k) for r in rows]
+        if k in rows[0] and all(isinstance(x, (int, float)) for x in vals):
+            out[f"{k}_std"] = float(np.std(vals))
+        elif k in rows[0]:
+            out[f"{k}_std"] = None
+    out["n_seeds"] = len(seeds)
+    if len(policies) > 1:
+        means = [float(np.mean(f)) for f in per_policy]
+        out["n_policies"] = len(policies)
+        out["soc_corrected_fuel_L_per_100km_std_over_policies"] = float(np.std(means))
+        out["per_policy"] = means
+    return out

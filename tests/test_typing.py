@@ -22,21 +22,9 @@ from collections.abc import Iterator
 from types import ModuleType
 from typing import Any
 
-import pytest
-
 PACKAGES = ("hev_gym", "agents")
 
-EXCLUDED_MODULES = {
-    # being edited by another engineer right now; annotate when their change lands
-    "agents.training",
-    "agents.sb3",
-}
-
-# Modules another engineer is editing: their missing annotations are listed in the lead's
-# report and will be added when that work lands. Empty this set then, so the test covers them.
-PENDING = {
-    "hev_gym.evaluate",  # holds another engineer's uncommitted change (evaluate_policy_seeds)
-}
+EXCLUDED_MODULES: set[str] = set()
 
 _WRAPPERS = (classmethod, staticmethod)
 
@@ -135,7 +123,6 @@ def test_walk_finds_the_packages():
     ):
         assert expected in mods
     assert not EXCLUDED_MODULES & set(mods)
-    assert PENDING <= set(mods)  # a stale PENDING entry would silently exclude nothing
 
 
 def test_checker_flags_missing_annotations():
@@ -196,13 +183,7 @@ class Thing:
 
 
 def test_public_api_is_annotated():
-    problems = _problems([m for m in _modules() if m not in PENDING])
+    problems = _problems(_modules())
     assert not problems, (
         f"{len(problems)} public callables lack annotations:\n  " + "\n  ".join(problems)
     )
-
-
-@pytest.mark.parametrize("module", sorted(PENDING))
-def test_pending_modules_still_import(module):
-    # PENDING modules are only excluded from the annotation check, not from the walk
-    assert importlib.import_module(module).__name__ == module

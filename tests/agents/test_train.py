@@ -1,0 +1,252 @@
+"""train.py / agents.training: smoke trainings, determinism, the VecEnv adapter, load_model,
+evaluate_policy_seeds and the bad-argument errors (SPEC §4, issue #5)."""
+
+from __future__ import annotations
+
+import json
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import hev_gym  # noqa: F401 - registers the env ids
+from agents.aecms import AECMSPolicy
+from agents.sb3 import NormalizedPolicy, load_model
+from agents.training import (
+    BatchedVecEnv,
+    TrainingError,
+    main,
+    parse_env_kwargs,
+    train,
+)
+from hev_gym.envs.vector import HEVCycleVectorEnv
+from hev_gym.evaluate import evaluate_policy_seeds, run_episode
+
+T_S = np.arange(0.0, 21.0)
+V_M_S = np.clip(np.minimum(T_S, 20.0 - T_S), 0.0, None) * 1.2
+SHORT_CYCLE = (T_S, V_M_S)
+"""A 20 s triangle: 0 -> 12 m/s -> 0 (a tiny cycle for fast tests)."""
+
+LAP_KW = {"chassis": "point", "track": "random:5:400", "objective": "charge_sustaining"}
+CYCLE_KW = {"cycle": SHORT_CYCLE, "preview_s": 3.0}
+SMALL_HP = {
+    "ppo": {"n_steps": 32, "batch_size": 32, "n_epochs": 2},
+    "sac": {"learning_starts": 16, "batch_size": 16, "buffer_size": 1000},
+}
+
+
+def _train(tmp_path, env_id, algo, seed=0, n_envs=None, name=None):
+    kw = LAP_KW if env_id == "HEVLap-v0" else CYCLE_KW
+    n = n_envs or (1 if env_id == "HEVLap-v0" else 2)
+    return train(env_id, algo, timesteps=64, n_envs=n, seed=seed, out=tmp_path, env_kwargs=kw,
+                 eval_freq=0, progress=False, name=name, hyperparameters=SMALL_HP[algo])
+
+
+@pytest.mark.parametrize("env_id", ["HEVLap-v0", "HEVCycle-v0"])
+@pytest.mark.parametrize("algo", ["ppo", "sac"])
+def test_64_step_smoke_training_writes_model_and_card(tmp_path, env_id, algo):
+    card = _train(tmp_path, env_id, algo)
+    name = card["name"]
+    assert (tmp_path / f"{name}.zip").is_file()
+    on_disk = json.loads((tmp_path / f"{name}.json").read_text())
+    for key in ("env_id", "env_kwargs", "algorithm", "hyperparameters", "timesteps", "seed",
+                "training_wall_time_s", "evaluation", "vec_normalize", "versions"):
+        assert key in on_disk, key
+    assert on_disk["env_id"] == env_id and on_disk["algorithm"] == algo.upper()
+    assert on_disk["timesteps"] >= 64
+    n_obs = len(on_disk["obs_names"])
+    assert len(on_disk["vec_normalize"]["obs_mean"]) == n_obs
+    assert on_disk["evaluation"]["aecms"]["soc_corrected_fuel_L_per_100km"] > 0
+    # the saved model + card load and drive the env it was trained on
+    env = gym.make(env_id, control="split", **(LAP_KW if env_id == "HEVLap-v0" else CYCLE_KW))
+    policy = load_model(tmp_path / f"{name}.zip", env)
+    assert isinstance(policy, NormalizedPolicy)
+    row, _ = run_episode(env, policy, seed=0)
+    assert row["distance_m"] > 0
+
+
+@pytest.mark.parametrize(("env_id", "algo"), [("HEVCycle-v0", "ppo"), ("HEVLap-v0", "sac")])
+def test_same_seed_gives_identical_parameters(tmp_path, env_id, algo):
+    import torch
+
+    params = []
+    for run in ("a", "b"):
+        card = _train(tmp_path / run, env_id, algo, seed=3)
+        model = load_model(tmp_path / run / f"{card['name']}.zip").model
+        params.append({k: v.clone() for k, v in model.policy.state_dict().items()})
+        stats = card["vec_normalize"]["obs_mean"]
+        params[-1]["_obs_mean"] = torch.tensor(stats)
+    assert params[0].keys() == params[1].keys()
+    for k in params[0]:
+        assert torch.equal(params[0][k], params[1][k]), k
+    if env_id != "HEVCycle-v0":
+        return
+    other = _train(tmp_path / "c", env_id, algo, seed=4)
+    model = load_model(tmp_path / "c" / f"{other['name']}.zip").model
+    diff = [not torch.equal(v, params[0][k]) for k, v in model.policy.state_dict().items()]
+    assert any(diff)
+
+
+def test_batched_adapter_matches_the_vector_env_and_hands_terminal_obs():
+    n = 3
+    ref = HEVCycleVectorEnv(num_envs=n, autoreset_mode="SameStep", **CYCLE_KW)
+    adapter = BatchedVecEnv(HEVCycleVectorEnv(num_envs=n, autoreset_mode="SameStep", **CYCLE_KW))
+    o_ref, _ = ref.reset(seed=0)
+    adapter.seed(0)
+    o = adapter.reset()
+    np.testing.assert_array_equal(o, o_ref)
+    rng = np.random.default_rng(0)
+    ended = 0
+    for _ in range(25):
+        a = rng.uniform(-1, 1, (n, 1)).astype(np.float32)
+        o_ref, r_ref, term, trunc, info = ref.step(a)
+        o, r, dones, infos = adapter.step(a)
+        np.testing.assert_array_equal(o, o_ref)
+        np.testing.assert_allclose(r, r_ref.astype(np.float32))
+        np.testing.assert_array_equal(dones, term | trunc)
+        assert len(infos) == n
+        for i in np.flatnonzero(dones):
+            ended += 1
+            np.testing.assert_array_equal(infos[i]["terminal_observation"], info["final_obs"][i])
+            assert infos[i]["TimeLimit.truncated"] is False
+    assert ended == n  # every car finished the 20 s cycle once
+
+
+def test_normalized_policy_applies_the_card_statistics():
+    class Echo:
+        observation_space = action_space = None
+
+        def predict(self, obs, state=None, episode_start=None, deterministic=True):
+            return obs, state
+
+    stats = {"obs_mean": [1.0, -2.0], "obs_var": [4.0, 0.25], "clip_obs": 1.5, "epsilon": 0.0}
+    out, _ = NormalizedPolicy(Echo(), stats).predict(np.array([3.0, 10.0]))
+    np.testing.assert_allclose(out, [1.0, 1.5])  # (3-1)/2 = 1; (10+2)/0.5 = 24 -> clip 1.5
+    out, _ = NormalizedPolicy(Echo(), None).predict(np.array([3.0, 10.0]))
+    np.testing.assert_allclose(out, [3.0, 10.0])
+
+
+def test_load_model_errors_name_the_file(tmp_path):
+    with pytest.raises(ValueError, match="missing.zip"):
+        load_model(tmp_path / "missing.zip")
+    junk = tmp_path / "junk.zip"
+    junk.write_bytes(b"not a zip")
+    with pytest.raises(ValueError, match="junk.zip"):
+        load_model(junk)
+    card = _train(tmp_path, "HEVCycle-v0", "ppo", name="tiny")
+    wrong = gym.make("HEVCycle-v0", cycle=SHORT_CYCLE, preview_s=0.0)
+    with pytest.raises(ValueError, match=r"tiny\.zip.*observation shape"):
+        load_model(tmp_path / f"{card['name']}.zip", wrong)
+
+
+def test_evaluate_policy_seeds_mean_std_and_training_seed_spread():
+    def make():
+        return gym.make("HEVCycle-v0", control="split", **CYCLE_KW)
+
+    env = make()
+    row = evaluate_policy_seeds(make, AECMSPolicy(env), [0, 1])
+    single, _ = run_episode(make(), AECMSPolicy(make()), seed=0)
+    assert row["n_seeds"] == 2
+    assert row["completed"] is True
+    # the env is deterministic whatever the seed: the spread over evaluation seeds is 0
+    assert row["soc_corrected_fuel_L_per_100km_std"] == 0.0
+    assert row["fuel_g_std"] == 0.0 and row["FO_std"] == 0.0 and row["soc_end_std"] == 0.0
+    assert row["soc_corrected_fuel_L_per_100km"] == pytest.approx(
+        single["soc_corrected_fuel_L_per_100km"], rel=1e-12)
+
+    class Constant:
+        def __init__(self, u):
+            self.u = u
+
+        def predict(self, obs, state=None, episode_start=None, deterministic=True):
+            return np.array([self.u], dtype=np.float32), state
+
+    two = evaluate_policy_seeds(make, [Constant(0.0), Constant(1.0)], [0])
+    assert two["n_policies"] == 2 and two["n_seeds"] == 1
+    a, b = two["per_policy"]
+    assert a != b
+    assert two["soc_corrected_fuel_L_per_100km"] == pytest.approx(0.5 * (a + b))
+    assert two["soc_corrected_fuel_L_per_100km_std_over_policies"] == pytest.approx(abs(a - b) / 2)
+    with pytest.raises(ValueError, match="seed"):
+        evaluate_policy_seeds(make, Constant(0.0), [])
+
+
+@pytest.mark.parametrize(
+    ("argv", "needle"),
+    [
+        (["--env", "HEVFoo-v0", "--algo", "ppo"], "unknown env 'HEVFoo-v0'"),
+        (["--env", "HEVLap-v0", "--algo", "dqn"], "unknown algorithm 'dqn'"),
+        (["--env", "HEVLap-v0", "--algo", "ppo", "--timesteps", "0"], "--timesteps=0"),
+        (["--env", "HEVLap-v0", "--algo", "ppo", "--timesteps", "-5"], "--timesteps=-5"),
+        (["--env", "HEVLap-v0", "--algo", "ppo", "--n-envs", "0"], "--n-envs=0"),
+        (["--env", "HEVLap-v0", "--algo", "ppo", "--env-kwargs", "trak=reference"],
+         "did you mean 'track'"),
+        (["--env", "HEVCycle-v0", "--algo", "sac", "--env-kwargs", "cycle"], "not key=value"),
+        (["--env", "HEVLap-v0", "--algo", "ppo", "--timesteps", "many"], "invalid int value"),
+    ],
+)
+def test_bad_arguments_exit_2_with_one_line(capsys, argv, needle):
+    try:
+        code = main(argv)
+    except SystemExit as e:  # argparse's own errors (types, missing options)
+        code = e.code
+    err = capsys.readouterr().err
+    assert code == 2
+    assert needle in err
+    assert len(err.strip().splitlines()) == 1, err
+
+
+def test_env_kwargs_are_parsed_as_literals():
+    kw = parse_env_kwargs("HEVLap-v0", ["laps=2", "alpha=0.5", "track=random:7", "max_time_s=None"])
+    assert kw == {"laps": 2, "alpha": 0.5, "track": "random:7", "max_time_s": None}
+    with pytest.raises(TrainingError, match="preview_s"):
+        parse_env_kwargs("HEVLap-v0", ["preview_s=5"])
+
+
+def test_staggered_adapter_spreads_the_cars_over_the_cycle():
+    n = 4
+    venv = HEVCycleVectorEnv(num_envs=n, autoreset_mode="SameStep", **CYCLE_KW)
+    adapter = BatchedVecEnv(venv, stagger=True)
+    adapter.reset()
+    first_end = np.full(n, -1)
+    for k in range(1, 41):
+        _, _, dones, infos = adapter.step(np.zeros((n, 1), dtype=np.float32))
+        for i in np.flatnonzero(dones):
+            if first_end[i] < 0:
+                first_end[i] = k
+                assert "terminal_observation" in infos[i]
+                assert infos[i]["TimeLimit.truncated"] is bool(i < n - 1)
+    np.testing.assert_array_equal(first_end, [5, 10, 15, 20])  # (i+1)/4 of 20 steps
+    t = venv.batch.state["t_s"]
+    assert len(set(np.round(t, 6))) == n  # the cars stay spread over the cycle
+
+
+def test_soc_potential_shaping_leaves_the_undiscounted_return_unchanged():
+    from agents.training import SOCPotentialShaping, soc_potential_weight_g
+
+    env = gym.make("HEVCycle-v0", **CYCLE_KW)
+    names = env.unwrapped.obs_names
+    k = soc_potential_weight_g(env)
+    assert k == pytest.approx(10.0 * env.unwrapped.design.battery.energy_J / 43.0e6 * 1000, rel=0.05)
+    n = 2
+
+    def adapter():
+        return BatchedVecEnv(HEVCycleVectorEnv(num_envs=n, autoreset_mode="SameStep", **CYCLE_KW))
+
+    plain = adapter()
+    shaped = SOCPotentialShaping(adapter(), names.index("soc"), 0.6, k, gamma=1.0)
+    plain.reset()
+    shaped.reset()
+    a = np.array([[-1.0], [1.0]], dtype=np.float32)  # one car charges, one drains
+    tot_plain = np.zeros(n)
+    tot_shaped = np.zeros(n)
+    step_diff = 0.0
+    for _ in range(20):
+        _, r0, d0, _ = plain.step(a)
+        _, r1, d1, _ = shaped.step(a)
+        tot_plain += r0
+        tot_shaped += r1
+        step_diff = max(step_diff, float(np.max(np.abs(r1 - r0))))
+    assert np.all(d0) and np.all(d1)  # the 20 s cycle ended in the last step
+    np.testing.assert_allclose(tot_shaped, tot_plain, rtol=1e-5, atol=1e-3)
+    assert step_diff > 1e-3  # it does change the per-step rewards
