@@ -63,7 +63,39 @@ def render() -> str:
                 line += f" {_fmt(r.get('gap_to_dp_bound_pct'), '+.2f')} |"
             parts.append(line)
         parts.append("")
+    parts += _agents()
     return "\n".join(parts).rstrip() + "\n"
+
+
+def _agents() -> list[str]:
+    """Return the markdown of the shipped agents' evaluation (``benchmarks/rl.py --json``)."""
+    path = RESULTS / "rl.json"
+    if not path.exists():
+        return []
+    r = json.loads(path.read_text())
+    wall = r["training_wall_time_s"]
+    steps = r["training_timesteps"]
+    out = [
+        "**Shipped agents** (`agents/pretrained/`, PPO; `benchmarks/rl.py`): SOC-corrected "
+        "L/100 km of the agent, A-ECMS and DP on the same model; the lap agent was trained on "
+        "`reference` only, the cycle agent on WLTC only",
+        "",
+        "| agent | where | agent | A-ECMS | DP | agent vs A-ECMS % | agent vs DP % | training |",
+        "|---|---|---:|---:|---:|---:|---:|---|",
+    ]
+    for kind, name in (("laps", "lap_split_ppo"), ("cycles", "cycle_split_ppo")):
+        for where, v in r[kind].items():
+            seen = "trained" if where in ("reference", "WLTC") else "unseen"
+            out.append(
+                f"| `{name}` | {where} ({seen}) | "
+                f"{v['agent']['soc_corrected_fuel_L_per_100km']:.3f} | "
+                f"{v['aecms']['soc_corrected_fuel_L_per_100km']:.3f} | "
+                f"{v['dp']['soc_corrected_fuel_L_per_100km']:.3f} | "
+                f"{v['agent_vs_aecms_pct']:+.2f} | {v['agent_vs_dp_pct']:+.2f} | "
+                f"{steps[name] / 1e3:.0f}k steps, {wall[name] / 60:.0f} min |"
+            )
+    out.append("")
+    return out
 
 
 def updated_readme(text: str) -> str:

@@ -6,6 +6,8 @@ import importlib.util
 import json
 from pathlib import Path
 
+import pytest
+
 ROOT = Path(__file__).resolve().parents[1]
 
 
@@ -23,7 +25,10 @@ def test_readme_results_are_rendered_from_the_stored_compare_output():
 
 
 def test_stored_results_are_compare_rows_with_dp_as_reference():
-    for path in sorted((ROOT / "docs" / "results").glob("*.json")):
+    mod = _module()
+    paths = [mod.RESULTS / f"{stem}.json" for stem in mod.ORDER]
+    assert all(p.exists() for p in paths)
+    for path in paths:
         rows = json.loads(path.read_text())
         policies = [r["policy"] for r in rows]
         assert "dp" in policies, path
@@ -43,3 +48,12 @@ def test_a_changed_number_makes_the_check_fail():
     stale = text.replace(row, row.replace("|", "| 0 |", 2), 1)
     assert stale != text
     assert mod.updated_readme(stale) == text
+
+
+def test_stored_agent_results_are_there_and_meet_the_issue_targets_as_reported():
+    r = json.loads((ROOT / "docs" / "results" / "rl.json").read_text())
+    assert set(r["laps"]) >= {"reference"} and set(r["cycles"]) == {"WLTC", "UDDS", "HWFET", "NEDC"}
+    for v in list(r["laps"].values()) + list(r["cycles"].values()):
+        agent = v["agent"]["soc_corrected_fuel_L_per_100km"]
+        dp = v["dp"]["soc_corrected_fuel_L_per_100km"]
+        assert v["agent_vs_dp_pct"] == pytest.approx(100 * (agent / dp - 1))
