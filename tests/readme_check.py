@@ -12,6 +12,10 @@ Each command runs as written, from the repository root, with ``bash -c`` (so the
   ``hev-gym bench`` / ``make bench`` (a timing run of minutes), and ``make demo`` when it
   would first (re)create ``.venv`` from the package registries.
 
+Output folders a command names with ``--out out/...`` (the git-ignored scratch folder) are
+removed before it runs, so that a second check starts like a fresh clone (``hev-gym
+optimize`` rightly refuses to overwrite an earlier run's checkpoint).
+
 ``--full`` (or ``CHECK_README_FULL=1``) runs everything as written, without shrinking or
 skipping. The check stops at the first command that exits non-zero and exits with its code.
 This is not a pytest module (it runs for minutes); ``tests/test_docs.py`` is the fast check.
@@ -22,6 +26,7 @@ from __future__ import annotations
 import argparse
 import os
 import re
+import shutil
 import subprocess
 import sys
 import time
@@ -86,6 +91,18 @@ def plan(command: str, full: bool) -> tuple[str | None, list[str]]:
     return command, notes
 
 
+def fresh_outputs(command: str) -> list[Path]:
+    """Return (and remove) the ``--out`` folders of ``command`` that lie under ROOT/out."""
+    scratch = (ROOT / "out").resolve()
+    removed = []
+    for m in re.finditer(r"--out[ =](\S+)", command):
+        path = (ROOT / m.group(1)).resolve()
+        if path.is_relative_to(scratch) and path.exists():
+            shutil.rmtree(path) if path.is_dir() else path.unlink()
+            removed.append(path)
+    return removed
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--readme", type=Path, default=ROOT / "README.md")
@@ -108,6 +125,8 @@ def main(argv: list[str] | None = None) -> int:
         print(head, flush=True)
         if args.list:
             continue
+        for path in fresh_outputs(run):
+            print(f"    removed {path.relative_to(ROOT)} (an earlier check's output)", flush=True)
         t0 = time.perf_counter()
         try:
             r = subprocess.run(["bash", "-c", run], cwd=ROOT, env=env, capture_output=True, text=True,
