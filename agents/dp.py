@@ -625,16 +625,20 @@ def _solve_on_trace(
         x = (s - lo) / step
         outside = (x < -1e-9) | (x > ng - 1 + 1e-9)
         xi = np.clip(x, 0.0, ng - 1)
-        k0 = np.minimum(xi.astype(np.int64), ng - 2)
+        k0 = xi.astype(np.intp)
+        np.minimum(k0, ng - 2, out=k0)
         f = xi - k0
-        v = j_table[k0] * (1.0 - f) + j_table[k0 + 1] * f
-        return np.where(outside, big, v)
+        v = j_table[k0] * (1.0 - f)
+        v += j_table[k0 + 1] * f
+        v[outside] = big
+        return v
 
+    infeasible = tr.infeasible.astype(float)
     for t in range(n - 1, -1, -1):
         fuel = a @ tr.fuel_kg[t]  # (n_grid, n_splits)
         s_next = grid[:, None] + a @ tr.dsoc[t]
         q = fuel + interp_j(j_next, s_next)
-        q = np.where(a @ tr.infeasible[t].astype(float) > 0.0, big + fuel, q)
+        q = np.where(a @ infeasible[t] > 0.0, big + fuel, q)
         j_next = np.minimum(q.min(axis=1), big)
         cost_to_go[t] = j_next
     t2 = time.perf_counter()
