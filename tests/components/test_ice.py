@@ -405,3 +405,24 @@ def test_design_space_corners_build_sound_maps(kwargs):
     assert np.all(np.diff(m.torque_Nm, axis=0) > 0.0)
     assert np.all(m.fuel_per_cycle_kg > 0.0)
     assert np.all(m.motoring_torque_Nm < 0.0)
+
+
+def test_throttle_for_torque_search_equals_the_full_column_inversion(engine):
+    """The binary search over the kt envelope gives the same bits as counting, at every
+    point, the envelope nodes below the asked torque (the straightforward inversion)."""
+    rng = np.random.default_rng(3)
+    ws = engine.maps.speed_rad_s
+    w = rng.uniform(ws[0] - 20.0, ws[-1] + 20.0, 20_000)
+    tq = rng.uniform(-50.0, 1.2 * engine.maps.torque_Nm.max(), 20_000)
+    tab = engine.map_tables()
+    env, kts = tab["torque_envelope_Nm"], tab["throttle"]
+    wc = np.clip(w, ws[0], ws[-1])
+    j = np.clip(np.searchsorted(ws, wc, side="right") - 1, 0, ws.size - 2)
+    ty = (wc - ws[j]) / (ws[j + 1] - ws[j])
+    col = env[:, j] * (1.0 - ty) + env[:, j + 1] * ty
+    k = np.clip(np.sum(col[1:-1] <= tq, axis=0), 0, kts.size - 2)
+    lo = np.take_along_axis(col, k[None], axis=0)[0]
+    hi = np.take_along_axis(col, (k + 1)[None], axis=0)[0]
+    frac = np.clip((tq - lo) / (hi - lo), 0.0, 1.0)
+    expect = np.clip(kts[k] + frac * (kts[k + 1] - kts[k]), 0.0, 1.0)
+    assert np.array_equal(engine.throttle_for_torque(tq, w), expect, equal_nan=True)
