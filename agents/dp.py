@@ -49,8 +49,7 @@ from typing import Any
 import numpy as np
 
 from hev_gym.envs.cycle import CycleBatch, HEVCycleEnv
-from hev_gym.powertrain import path_limits, solve
-from hev_gym.psd import saturate_split
+from hev_gym.powertrain import path_limits, solve, traction_split
 
 INFEASIBLE_COST_KG = 1.0e3
 """The finite "infinite" cost [kg of fuel]: 1000× the fuel of any standard cycle (≈ 1 kg
@@ -356,16 +355,12 @@ def stage_transitions(
     return Transitions(nodes, fuel, dsoc, short.reshape(n, m, kn, ku).any(axis=1))
 
 
-def _engine_engaged(vehicle, throttle_pedal, split, limits) -> np.ndarray:
+def _engine_engaged(vehicle: Any, throttle_pedal: np.ndarray, split: np.ndarray,
+                    limits: tuple) -> np.ndarray:
     """Return whether :func:`solve` would run the engine in traction at this pedal and split:
-    the thermal path's share of the Fig. 18 saturation, exactly as ``solve`` computes it,
-    without the rest of the step."""
-    ct_max, ce_max, ce_min = limits[0], limits[1], limits[2]
+    the thermal path's share of its own Fig. 18 saturation, without the rest of the step."""
     eta_diff = vehicle.design.differential.efficiency
-    e_max = np.where(ce_max >= 0, ce_max, ce_max * eta_diff**2)
-    e_min = np.where(ce_min >= 0, ce_min, ce_min * eta_diff**2)
-    u = np.clip(split, -1.0, 1.0)
-    _, ct = saturate_split(throttle_pedal * (e_max + ct_max), u, e_max, e_min, ct_max)
+    _, _, ct = traction_split(eta_diff, throttle_pedal, np.clip(split, -1.0, 1.0), limits)
     return (ct > 1e-9) & limits[6]
 
 

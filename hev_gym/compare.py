@@ -37,6 +37,8 @@ from typing import Any
 
 import numpy as np
 
+from hev_gym.objective import fuel_L_per_100km, soc_corrected_fuel_kg
+
 BASELINES = ("aecms", "ecms", "rule", "dp")
 """Policy names :func:`compare` knows (anything else must be a saved SB3 model .zip)."""
 LAP_DP_DT_S = 0.5
@@ -93,7 +95,6 @@ def compare(
         ValueError: one-line message on a bad combination or an unknown policy.
     """
     from hev_gym.evaluate import run_episode
-    from hev_gym.objective import soc_corrected_fuel_kg
 
     if (cycle is None) == (track is None):
         raise ValueError("compare needs exactly one of a cycle (--cycle) or a track (--track)")
@@ -163,7 +164,7 @@ def compare(
             row.update({k: v for k, v in spread.items() if k.endswith("_std") or k == "n_seeds"})
         rows[name] = row
     out = [rows[n] for n in names]
-    pack_J = _pack_energy_J(vehicle)
+    pack_J = float(env.unwrapped.design.battery.energy_J)  # the vehicle every row ran
     eta, source = 0.30, "default"
     sustaining = dp_result is not None and abs(dp_result.soc_final - dp_result.soc_init) < 1e-3
     if sustaining and track is None:
@@ -177,7 +178,7 @@ def compare(
     for r in out:
         fuel_kg = r["fuel_g"] / 1000.0
         corrected = soc_corrected_fuel_kg(fuel_kg, r["soc_start"], r["soc_end"], pack_J, eta)
-        r["soc_corrected_fuel_L_per_100km"] = _l_per_100km(corrected, r["distance_m"])
+        r["soc_corrected_fuel_L_per_100km"] = fuel_L_per_100km(corrected, r["distance_m"])
         r["soc_correction_efficiency"] = eta
         r["soc_correction_source"] = source
         r["dp_bound_g"] = r["gap_to_dp_bound_pct"] = None
@@ -221,19 +222,6 @@ def marginal_fuel_kg_per_soc(result: Any) -> float:
     if not (np.isfinite(lam) and lam > 0.0):
         raise ValueError(f"no positive marginal fuel cost of charge near SOC {s_c:.3f} (λ={lam})")
     return float(lam)
-
-
-def _pack_energy_J(vehicle: Any) -> float:
-    from hev_gym.vehicle import load_vehicle
-
-    design = vehicle if hasattr(vehicle, "battery") else load_vehicle(vehicle)
-    return float(design.battery.energy_J)
-
-
-def _l_per_100km(fuel_kg: float, distance_m: float) -> float:
-    from hev_gym.objective import fuel_L_per_100km
-
-    return fuel_L_per_100km(fuel_kg, distance_m)
 
 
 def compare_figures(

@@ -128,6 +128,26 @@ def path_limits(
     return ct_max, ce_max, ce_min, w_sh, w_t, ig, available
 
 
+def traction_split(
+    eta_diff: float, throttle_pedal: np.ndarray, split: np.ndarray, limits: tuple
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Return (Cw, Ce, Ct) [N·m at the wheels]: the driver's demand Cw = k·(Ce,Max + Ct,Max)
+    and its electric and thermal shares, split by u and saturated per Fig. 18 / (23),
+    before any braking.
+
+    In traction (8) Ce = ηdiff·idiff·Cetm holds for both signs (the charging power of u < 0
+    never crosses the differential), so the electric limits are taken in that convention.
+    ``limits`` is the :func:`path_limits` tuple; ``throttle_pedal`` and ``split`` are
+    already clipped.
+    """
+    ct_max, ce_max, ce_min = limits[0], limits[1], limits[2]
+    e_max = np.where(ce_max >= 0, ce_max, ce_max * eta_diff**2)
+    e_min = np.where(ce_min >= 0, ce_min, ce_min * eta_diff**2)
+    cw = throttle_pedal * (e_max + ct_max)
+    ce, ct = saturate_split(cw, split, e_max, e_min, ct_max)
+    return cw, ce, ct
+
+
 def solve(
     vehicle: Vehicle,
     *,
@@ -166,12 +186,7 @@ def solve(
     u = np.clip(np.asarray(split, dtype=float), -1.0, 1.0)
 
     # -- traction: demand and split (Fig. 18, (23)) ----------------------------------
-    # in traction (8) Ce = ηdiff·idiff·Cetm holds for both signs (the charging power of
-    # u < 0 never crosses the differential): the limits in that convention
-    e_max = np.where(ce_max >= 0, ce_max, ce_max * eta_diff**2)
-    e_min = np.where(ce_min >= 0, ce_min, ce_min * eta_diff**2)
-    cw = k * (e_max + ct_max)
-    ce, ct = saturate_split(cw, u, e_max, e_min, ct_max)
+    cw, ce, ct = traction_split(eta_diff, k, u, limits)
 
     # -- braking: (25)-(29), regeneration first on the rear axle ---------------------
     front_pw, rear_axle = vehicle.brakes.torques_Nm(kb)
