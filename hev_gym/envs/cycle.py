@@ -21,6 +21,7 @@ from hev_gym.checks import unknown_name_error
 from hev_gym.constants import GASOLINE_LHV_J_KG, RAD_S_TO_RPM
 from hev_gym.cycle_driver import CycleFollowerDesign
 from hev_gym.cycles import DriveCycle, load_cycle
+from hev_gym.envs.lifecycle import STEP_AFTER_END, STEP_BEFORE_RESET, ResetNeeded, copyable_state
 from hev_gym.envs.observations import POWERTRAIN_OBS_NAMES
 from hev_gym.objective import (
     FO_SCALE_S_PER_SQRT_J,
@@ -823,6 +824,7 @@ class HEVCycleEnv(gym.Env):
         self.action_space = spaces.Box(-1.0, 1.0, (n_act,), dtype=np.float32)
         self.observation_space = spaces.Box(-10.0, 10.0, (len(self.obs_names),), dtype=np.float32)
         self.done = False
+        self._has_reset = False
 
     @property
     def dt(self) -> float:
@@ -839,11 +841,14 @@ class HEVCycleEnv(gym.Env):
         super().reset(seed=seed)
         self.batch.reset(np.ones(1, dtype=bool))
         self.done = False
+        self._has_reset = True
         return self.batch.observe()[0], self._info({}, terminated=False)
 
     def step(self, action: ArrayLike) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+        if not self._has_reset:
+            raise ResetNeeded(STEP_BEFORE_RESET)
         if self.done:
-            raise RuntimeError("step() called after the episode ended; call reset()")
+            raise ResetNeeded(STEP_AFTER_END)
         pedal, split = split_action(
             self.control, check_action(action, self.action_space.shape, self.control)[None, :]
         )
@@ -908,14 +913,15 @@ class HEVCycleEnv(gym.Env):
         """Return the ``cycle --json`` row of SPEC §6 from the last info."""
         return cycle_result_row(self, info, wall_s)
 
-    # -- pickling ---------------------------------------------------------------------------
-    def __getstate__(self):
-        """Pickle the constructor arguments only: an unpickled env is freshly built and
-        must be reset."""
-        return {"_init_kwargs": self._init_kwargs}
+    # -- copies ---------------------------------------------------------------------------
+    def __getstate__(self) -> dict[str, Any]:
+        """Return the whole episode state (``copy.deepcopy``, ``pickle``): the batch's
+        arrays, the episode flags and ``np_random``, so a copy continues exactly as the
+        original; not the display window (a copy opens its own when it renders)."""
+        return copyable_state(self)
 
-    def __setstate__(self, state):
-        self.__init__(**state["_init_kwargs"])
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.__dict__.update(state)
 
 
 def cycle_result_row(env: HEVCycleEnv, info: dict[str, Any], wall_s: float) -> dict[str, Any]:

@@ -15,6 +15,7 @@ from hev_gym.chassis.base import WheelCommand, make_chassis
 from hev_gym.checks import unknown_name_error
 from hev_gym.constants import GASOLINE_LHV_J_KG, GRAVITY_M_S2, RAD_S_TO_RPM
 from hev_gym.driver import PedalController, SteeringController
+from hev_gym.envs.lifecycle import STEP_AFTER_END, STEP_BEFORE_RESET, ResetNeeded, copyable_state
 from hev_gym.envs.observations import POWERTRAIN_OBS_NAMES
 from hev_gym.objective import FO_SCALE_S_PER_SQRT_J, failure_objective, lap_objective
 from hev_gym.powertrain import Powertrain
@@ -235,8 +236,11 @@ class HEVLapEnv(gym.Env):
             self.vehicle.fuel_tank.initial_mass_kg * GASOLINE_LHV_J_KG + d.battery.energy_J
         )
         self._renderer = None
+        self._camera = None
         self._viewer = None
+        self._window = None
         self._trace: list[tuple[float, float]] = []
+        self._has_reset = False
 
     # -- gym API -----------------------------------------------------------------------
     def reset(
@@ -265,11 +269,14 @@ class HEVLapEnv(gym.Env):
         self._cs_prev = (0.0, 0.0)
         self._trace = [(float(x), float(y))]
         self._geometry()
+        self._has_reset = True
         return self._obs(), self._info({})
 
     def step(self, action: ArrayLike) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+        if not self._has_reset:
+            raise ResetNeeded(STEP_BEFORE_RESET)
         if self.done:
-            raise RuntimeError("step() called after the episode ended; call reset()")
+            raise ResetNeeded(STEP_AFTER_END)
         a = self._check_action(action)
         pedal_cmd = split_cmd = None
         if self.control == "split":
@@ -543,14 +550,16 @@ class HEVLapEnv(gym.Env):
 
         close_renderers(self)
 
-    # -- pickling ---------------------------------------------------------------------------
-    def __getstate__(self):
-        """Pickle the constructor arguments only: an unpickled env is freshly built and must
-        be reset (the MuJoCo model and data are rebuilt, never copied)."""
-        return {"_init_kwargs": self._init_kwargs}
+    # -- copies ---------------------------------------------------------------------------
+    def __getstate__(self) -> dict[str, Any]:
+        """Return the whole episode state (``copy.deepcopy``, ``pickle``): the chassis with its
+        MuJoCo model and data, the powertrain, the driver, the accounting and ``np_random``,
+        so a copy continues exactly as the original; not the renderer or viewer (a copy
+        opens its own when it renders)."""
+        return copyable_state(self)
 
-    def __setstate__(self, state):
-        self.__init__(**state["_init_kwargs"])
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.__dict__.update(state)
 
 
 def _wrap(a: float) -> float:

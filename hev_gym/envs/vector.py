@@ -24,6 +24,7 @@ from hev_gym.envs.cycle import (
     split_action,
     validate_kwargs,
 )
+from hev_gym.envs.lifecycle import STEP_BEFORE_RESET, ResetNeeded, copyable_state
 from hev_gym.vehicle import VehicleDesign, load_vehicle
 
 __all__ = ["HEVCycleVectorEnv"]
@@ -144,6 +145,7 @@ class HEVCycleVectorEnv(VectorEnv):
         self.action_space = batch_space(self.single_action_space, self.num_envs)
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
         self._ended = np.zeros(self.num_envs, dtype=bool)
+        self._has_reset = False
 
     @property
     def dt(self) -> float:
@@ -166,6 +168,7 @@ class HEVCycleVectorEnv(VectorEnv):
                 raise ValueError(f"reset_mask has shape {mask.shape}; expected ({self.num_envs},)")
         self.batch.reset(mask)
         self._ended = self._ended & ~mask
+        self._has_reset = True
         zeros = self._zero_terms()
         return self.batch.observe(), self._info(zeros, np.zeros(self.num_envs, dtype=bool))
 
@@ -174,6 +177,8 @@ class HEVCycleVectorEnv(VectorEnv):
         actions: ArrayLike,
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
         """Step every sub-env; return batched (obs, rewards, terminated, truncated, info)."""
+        if not self._has_reset:
+            raise ResetNeeded(STEP_BEFORE_RESET)
         n = self.num_envs
         a = check_action(actions, (n, *self.single_action_space.shape), self.control)
         if self.autoreset_mode == AutoresetMode.DISABLED and np.any(self._ended):
@@ -271,14 +276,15 @@ class HEVCycleVectorEnv(VectorEnv):
         """Return None: HEVCycle-v0 draws nothing (render_mode is always None)."""
         return None
 
-    # -- pickling ---------------------------------------------------------------------------
-    def __getstate__(self):
-        """Pickle the constructor arguments only: an unpickled env is freshly built and
-        must be reset."""
-        return {"_init_kwargs": self._init_kwargs}
+    # -- copies ---------------------------------------------------------------------------
+    def __getstate__(self) -> dict[str, Any]:
+        """Return the whole state of every sub-env (``copy.deepcopy``, ``pickle``): the
+        batch's arrays, which sub-envs ended, ``np_random``, so a copy continues exactly as
+        the original."""
+        return copyable_state(self)
 
-    def __setstate__(self, state):
-        self.__init__(**state["_init_kwargs"])
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.__dict__.update(state)
 
 
 def _pick(mask: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
