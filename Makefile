@@ -8,13 +8,15 @@ PIP := $(VENV)/bin/pip
 STAMP := $(VENV)/.installed
 FIGURES ?= figures
 
-.PHONY: demo test install bench lint clean check-readme
+.PHONY: demo test test-latest install bench lint clean check-readme
 
-$(STAMP): pyproject.toml
+# constraints.txt pins every package to the versions make test last passed with, so a
+# fresh machine installs what CI tested; make test-latest installs unpinned instead.
+$(STAMP): pyproject.toml constraints.txt
 	$(PYTHON) -m venv $(VENV)
 	$(PIP) install --upgrade pip
-	$(PIP) install torch==2.13.0
-	$(PIP) install -e ".[rl,cycles,test]"
+	$(PIP) install -c constraints.txt torch==2.13.0
+	$(PIP) install -c constraints.txt -e ".[rl,cycles,test]"
 	touch $(STAMP)
 
 install: $(STAMP)
@@ -24,6 +26,16 @@ demo: $(STAMP)
 
 test: $(STAMP)
 	MPLBACKEND=Agg $(PY) -m pytest tests
+
+# for whoever upgrades: the newest releases the version ranges of pyproject.toml allow, in
+# a separate venv; if it passes, regenerate constraints.txt from it (see its header)
+LATEST := .venv-latest
+test-latest:
+	$(PYTHON) -m venv $(LATEST)
+	$(LATEST)/bin/pip install --upgrade pip
+	$(LATEST)/bin/pip install torch==2.13.0
+	$(LATEST)/bin/pip install --upgrade -e ".[rl,cycles,test]"
+	MPLBACKEND=Agg $(LATEST)/bin/python -m pytest tests
 
 bench: $(STAMP)
 	$(VENV)/bin/hev-gym bench
@@ -36,4 +48,4 @@ lint: $(STAMP)
 	$(VENV)/bin/ruff check hev_gym agents tests benchmarks
 
 clean:
-	rm -rf $(VENV) $(FIGURES) .pytest_cache
+	rm -rf $(VENV) $(LATEST) $(FIGURES) .pytest_cache

@@ -66,5 +66,7 @@ def test_compare_gives_learned_rows_mean_and_std_over_seeds():
     learned = rows[1]
     assert learned["policy"] == zip_path
     assert learned["n_seeds"] == 3
-    assert learned["soc_corrected_fuel_L_per_100km_std"] == 0.0  # deterministic env
+    # deterministic env: the seeds give the same episode, so the spread is rounding only
+    mean = learned["soc_corrected_fuel_L_per_100km"]
+    assert abs(learned["soc_corrected_fuel_L_per_100km_std"]) <= 1e-9 * abs(mean)
     assert "n_seeds" not in rows[0]

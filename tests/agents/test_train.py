@@ -149,8 +149,9 @@ def test_evaluate_policy_seeds_mean_std_and_training_seed_spread():
     assert row["n_seeds"] == 2
     assert row["completed"] is True
     # the env is deterministic whatever the seed: the spread over evaluation seeds is 0
-    assert row["soc_corrected_fuel_L_per_100km_std"] == 0.0
-    assert row["fuel_g_std"] == 0.0 and row["FO_std"] == 0.0 and row["soc_end_std"] == 0.0
+    # (up to rounding: the std of identical floats need not be exactly 0)
+    for key in ("soc_corrected_fuel_L_per_100km", "fuel_g", "FO", "soc_end"):
+        assert abs(row[f"{key}_std"]) <= 1e-9 * max(abs(row[key]), 1.0), key
     assert row["soc_corrected_fuel_L_per_100km"] == pytest.approx(
         single["soc_corrected_fuel_L_per_100km"], rel=1e-12)
 
