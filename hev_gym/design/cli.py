@@ -8,6 +8,8 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
+from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from hev_gym.design.space import RATIO_GROUP
@@ -60,7 +62,7 @@ def add_optimize_parser(subparsers: Any) -> argparse.ArgumentParser:
 
 def cmd_optimize(args: argparse.Namespace) -> int:
     """Run ``hev-gym optimize``; print the best design and the files written; return 0."""
-    from hev_gym.design.optimize import optimize
+    from hev_gym.design.optimize import CHECKPOINT_NAME, optimize
     from hev_gym.design.space import parameter_table
 
     if getattr(args, "list_params", False):
@@ -68,12 +70,19 @@ def cmd_optimize(args: argparse.Namespace) -> int:
         return 0
     if args.alpha is None:
         raise ValueError("--alpha is required: αFO of (120), e.g. --alpha 1 (T13: 100, 1, 0.01)")
-    result = optimize(
-        alpha=args.alpha, params=args.params, generations=args.generations, popsize=args.popsize,
-        seed=args.seed, workers=args.workers, ray=args.ray, chassis=args.chassis, out=args.out,
-        resume=args.resume, base_vehicle=args.vehicle, policy=args.policy, track=args.track,
-        progress=not args.quiet,
-    )
+    try:
+        result = optimize(
+            alpha=args.alpha, params=args.params, generations=args.generations, popsize=args.popsize,
+            seed=args.seed, workers=args.workers, ray=args.ray, chassis=args.chassis, out=args.out,
+            resume=args.resume, base_vehicle=args.vehicle, policy=args.policy, track=args.track,
+            progress=not args.quiet,
+        )
+    except KeyboardInterrupt:
+        ckpt = Path(args.out) / CHECKPOINT_NAME
+        where = (f"{ckpt} holds the last complete generation; run the same command with --resume to continue"
+                 if ckpt.exists() else "no generation was complete, nothing to resume")
+        print(f"hev-gym optimize: interrupted; {where}", file=sys.stderr)
+        return 130
     if args.json:
         print(json.dumps(result.summary(), indent=2))
     else:

@@ -11,6 +11,14 @@ criteria, or when the generation budget is spent.
 Every generation leaves a checkpoint (``checkpoint.pkl``: the pickled CMA-ES state, whose
 random source travels with it, and the history), so that ``resume=True`` continues a run
 bit for bit as if it had never stopped.
+
+Faults lose nothing: the checkpoint and the history files are written to a temporary file
+and moved into place (``os.replace``), so a kill during a write leaves the previous
+generation's files whole; an interrupted run (SIGINT, a killed driver) resumes from its
+last complete generation; a worker process or Ray worker that dies mid-generation is
+replaced and its unfinished candidates are evaluated again, which gives the same results
+because an evaluation is a pure function of its arguments. A checkpoint that cannot be
+read is an error naming the file; nothing in the output directory is overwritten then.
 """
 
 from __future__ import annotations
@@ -22,9 +30,12 @@ import math
 import multiprocessing
 import os
 import pickle
+import signal
 import time
-from collections.abc import Mapping, Sequence
+import warnings
+from collections.abc import Callable, Mapping, Sequence
 from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass, field
 from pathlib import Path
 from types import ModuleType
@@ -52,6 +63,9 @@ PARAMETER_TOL = 1e-2
 CHECKPOINT_NAME = "checkpoint.pkl"
 CHECKPOINT_VERSION = 1
 RAY_INSTALL_HINT = 'pip install "hev-gym[ray]"'
+MAX_WORKER_RESTARTS = 3
+"""Times the candidates of one generation are resubmitted after their worker died (a
+process pool is rebuilt; Ray's ``max_retries``) before the loop gives up with an error."""
 
 STOP_GENERATIONS = "generations"
 STOP_OBJECTIVE = "objective_change"
@@ -128,8 +142,27 @@ class OptimizeResult:
 # --------------------------------------------------------------------------- evaluators
 
 
+class WorkerDiedError(RuntimeError):
+    """Worker processes kept dying while a generation's candidates were evaluated."""
+
+
+def _ignore_sigint() -> None:
+    """Leave Ctrl-C to the driver: it stops the loop and shuts the workers down."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def _call(evaluate: Callable[..., dict[str, Any]], job: Mapping[str, Any]) -> dict[str, Any]:
+    """Return ``evaluate(**job)`` (the Ray task: the evaluator travels as an argument)."""
+    return evaluate(**job)
+
+
 class CandidateEvaluator:
     """Runs :func:`evaluate_candidate` jobs in this process, a process pool or on Ray.
+
+    A worker that dies mid-generation (killed, out of memory, a crash in native code) costs
+    only time: a broken process pool is rebuilt and its unfinished jobs are submitted
+    again; a Ray task is retried by Ray (``max_retries``). Each job is retried at most
+    :data:`MAX_WORKER_RESTARTS` times; then :class:`WorkerDiedError` is raised.
 
     Args:
         workers: local worker processes (1: in this process). With Ray and ``ray="local"``
@@ -137,15 +170,23 @@ class CandidateEvaluator:
         ray: None (local processes), ``"local"`` (start a local Ray instance), ``"auto"``
             or a cluster address (``host:port`` or ``ray://host:port``). An already
             initialised Ray session is used as it is.
+        evaluate: the function that scores one job (keyword arguments of
+            :func:`evaluate_candidate`); it must be a pure function of its arguments and
+            picklable by reference (a module-level function or a ``functools.partial``
+            of one) to run in worker processes or on Ray.
 
     Raises:
         ImportError: Ray is asked for but not installed (names ``pip install "hev-gym[ray]"``).
         ValueError: the Ray cluster cannot be reached.
     """
 
-    def __init__(self, workers: int = 2, ray: str | None = None) -> None:
+    def __init__(self, workers: int = 2, ray: str | None = None,
+                 evaluate: Callable[..., dict[str, Any]] = evaluate_candidate) -> None:
         self.workers = int(workers)
         self.ray_address = ray
+        self.evaluate = evaluate
+        self.restarts = 0
+        """Worker deaths survived so far (pool rebuilds; Ray retries are Ray's own)."""
         self._pool: ProcessPoolExecutor | None = None
         self._ray: Any = None
         self._remote: Any = None
@@ -164,11 +205,13 @@ class CandidateEvaluator:
                         "start one with `ray start --head` or use --ray local"
                     ) from None
                 self._started_ray = True
-            self._remote = self._ray.remote(num_cpus=1)(evaluate_candidate)
+            self._remote = self._ray.remote(num_cpus=1, max_retries=MAX_WORKER_RESTARTS)(_call)
         elif self.workers > 1:
-            self._pool = ProcessPoolExecutor(
-                max_workers=self.workers, mp_context=multiprocessing.get_context("spawn")
-            )
+            self._pool = self._new_pool()
+
+    def _new_pool(self) -> ProcessPoolExecutor:
+        return ProcessPoolExecutor(max_workers=self.workers, mp_context=multiprocessing.get_context("spawn"),
+                                   initializer=_ignore_sigint)
 
     @property
     def kind(self) -> str:
@@ -176,13 +219,60 @@ class CandidateEvaluator:
         return "ray" if self._ray is not None else ("processes" if self._pool is not None else "inline")
 
     def map(self, jobs: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
-        """Return the results of the jobs (keyword arguments of evaluate_candidate), in order."""
+        """Return the results of the jobs (keyword arguments of evaluate_candidate), in order.
+
+        Raises:
+            WorkerDiedError: a job's worker died more than MAX_WORKER_RESTARTS times.
+        """
         if self._remote is not None:
-            return list(self._ray.get([self._remote.remote(**job) for job in jobs]))
+            return self._map_ray(jobs)
         if self._pool is not None:
-            futures = [self._pool.submit(evaluate_candidate, **job) for job in jobs]
-            return [f.result() for f in futures]
-        return [evaluate_candidate(**job) for job in jobs]
+            return self._map_pool(jobs)
+        return [self.evaluate(**job) for job in jobs]
+
+    def _map_pool(self, jobs: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
+        results: list[dict[str, Any] | None] = [None] * len(jobs)
+        todo = list(range(len(jobs)))
+        for attempt in range(MAX_WORKER_RESTARTS + 1):
+            if attempt:
+                # a dead worker breaks the whole pool: every job it had not finished is lost
+                warnings.warn(f"a worker process died; {len(todo)} of {len(jobs)} candidates are evaluated "
+                              "again in a new process pool", RuntimeWarning, stacklevel=3)
+                self._pool.shutdown(wait=True, cancel_futures=True)
+                self._pool = self._new_pool()
+                self.restarts += 1
+            futures = {}
+            with contextlib.suppress(BrokenProcessPool):  # a worker may die between generations too
+                for i in todo:
+                    futures[i] = self._pool.submit(self.evaluate, **jobs[i])
+            lost = [i for i in todo if i not in futures]
+            for i, f in futures.items():
+                try:
+                    results[i] = f.result()
+                except BrokenProcessPool:
+                    lost.append(i)
+            if not lost:
+                return results  # type: ignore[return-value]
+            todo = sorted(lost)
+        raise WorkerDiedError(self._gave_up(jobs, todo))
+
+    def _map_ray(self, jobs: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
+        from ray.exceptions import WorkerCrashedError
+
+        refs = [self._remote.remote(self.evaluate, dict(job)) for job in jobs]
+        results = []
+        for i, ref in enumerate(refs):
+            try:
+                results.append(self._ray.get(ref))
+            except WorkerCrashedError:
+                raise WorkerDiedError(self._gave_up(jobs, [i])) from None
+        return results
+
+    @staticmethod
+    def _gave_up(jobs: Sequence[Mapping[str, Any]], lost: Sequence[int]) -> str:
+        shown = "; ".join(f"{jobs[i].get('overrides') or 'the base vehicle'}" for i in lost[:3])
+        return (f"{MAX_WORKER_RESTARTS + 1} worker deaths in one generation while evaluating "
+                f"{len(lost)} candidate(s) ({shown}); --resume continues from the last checkpointed generation")
 
     def close(self) -> None:
         """Shut the pool (and a Ray instance this evaluator started) down."""
@@ -229,6 +319,7 @@ def optimize(
     track: str = "reference",
     progress: bool = True,
     figures: bool = True,
+    evaluate: Callable[..., dict[str, Any]] = evaluate_candidate,
 ) -> OptimizeResult:
     """Return the result of a CMA-ES design optimisation of FO (120) on HEVLap-v0 laps.
 
@@ -250,11 +341,18 @@ def optimize(
         track: the track of the laps.
         progress: show a tqdm progress bar (one step per generation, best FO so far).
         figures: rerun the best design's lap and write its figures (``best_*.png``).
+        evaluate: the function that scores one candidate (see CandidateEvaluator); the
+            default is :func:`evaluate_candidate`, a wrapper may add caching or logging.
 
     Raises:
-        ValueError: bad settings, a bad design space, a checkpoint that does not match,
+        ValueError: bad settings, a bad design space, a checkpoint that does not match or
+            cannot be read (the message names the file; nothing in ``out`` is written),
             a fresh run into a directory that holds a checkpoint.
         ImportError: ``ray`` given but Ray is not installed.
+        WorkerDiedError: workers kept dying on one generation's candidates (the
+            checkpoint holds every generation before it).
+        KeyboardInterrupt: passed on; ``out`` holds the last complete generation, which
+            ``resume=True`` continues exactly.
 
     Note:
         With ``workers > 1`` the candidates run in *spawned* processes: a script that calls
@@ -310,7 +408,7 @@ def optimize(
         bar.set_postfix_str(f"best FO {gens[-1]['best_so_far_FO']:.4g}")
     try:
         # workers start only when there is something to evaluate
-        runner = CandidateEvaluator(workers, ray) if reason is None else contextlib.nullcontext()
+        runner = CandidateEvaluator(workers, ray, evaluate) if reason is None else contextlib.nullcontext()
         with runner as evaluator:
             while reason is None:
                 if g >= generations:
@@ -425,11 +523,31 @@ def _stop_reason(gens: list[dict[str, Any]], es) -> str | None:
     return None
 
 
+def _atomic_write(path: Path, write: Callable[[Any], None], mode: str = "wb") -> Path:
+    """Write ``path`` through ``write(file)`` into a temporary file, then move it into place.
+
+    A kill (or an exception) during the write leaves the previous file as it was: readers
+    see the old file or the new one, never a truncated one.
+    """
+    tmp = path.with_name(f".{path.name}.tmp")
+    try:
+        with open(tmp, mode, **({} if "b" in mode else {"newline": "", "encoding": "utf-8"})) as f:
+            write(f)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        with contextlib.suppress(OSError):
+            tmp.unlink()
+        raise
+    return path
+
+
 def _save_checkpoint(path: Path, state: dict[str, Any]) -> None:
-    tmp = path.with_suffix(".tmp")
-    with open(tmp, "wb") as f:
-        pickle.dump(state, f, protocol=pickle.HIGHEST_PROTOCOL)
-    os.replace(tmp, path)
+    _atomic_write(path, lambda f: pickle.dump(state, f, protocol=pickle.HIGHEST_PROTOCOL))
+
+
+CHECKPOINT_KEYS = ("version", "config", "es", "generation", "history", "generations", "stop_reason")
 
 
 def _load_checkpoint(path: Path, config: dict[str, Any]) -> dict[str, Any]:
@@ -438,10 +556,16 @@ def _load_checkpoint(path: Path, config: dict[str, Any]) -> dict[str, Any]:
     try:
         with open(path, "rb") as f:
             state = pickle.load(f)
-    except (OSError, pickle.UnpicklingError, EOFError, AttributeError, ImportError) as e:
-        raise ValueError(f"--resume: {path} is not a readable checkpoint ({e})") from None
+    except Exception as e:  # a truncated or corrupt pickle fails in many ways
+        raise ValueError(
+            f"--resume: {path} is not a readable checkpoint ({type(e).__name__}: {e}); it is left as it is — "
+            "restore it or start a new run with another --out"
+        ) from None
     if not isinstance(state, dict) or state.get("version") != CHECKPOINT_VERSION:
         raise ValueError(f"--resume: {path} is not a checkpoint of this version of hev-gym")
+    missing = [k for k in CHECKPOINT_KEYS if k not in state]
+    if missing or not isinstance(state["config"], dict):
+        raise ValueError(f"--resume: {path} is an incomplete checkpoint (missing {', '.join(missing) or 'config'})")
     old = state["config"]
     for key, value in config.items():
         if old.get(key) != value:
@@ -502,13 +626,15 @@ HISTORY_COLUMNS = ("FO", "lap_time_s", "energy_MJ", "completed", "failure", "dis
 
 def write_history_csv(history: list[dict[str, Any]], names: Sequence[str], path: Path) -> Path:
     """Write every candidate (generation, index, parameters by name, results) as CSV; return the path."""
-    with open(path, "w", newline="") as f:
+
+    def write(f) -> None:
         w = csv.writer(f)
         w.writerow(["generation", "index", *names, *HISTORY_COLUMNS])
         for r in history:
             w.writerow([r["generation"], r["index"], *(r["params"][n] for n in names),
                         *("" if r.get(k) is None else r.get(k) for k in HISTORY_COLUMNS)])
-    return path
+
+    return _atomic_write(path, write, "w")
 
 
 def convergence_plot(gens: list[dict[str, Any]], base_FO: float | None, path: Path, title: str = "") -> Path:
@@ -543,5 +669,5 @@ def convergence_plot(gens: list[dict[str, Any]], base_FO: float | None, path: Pa
 
 
 def _write_json(path: Path, data: Any) -> Path:
-    path.write_text(json.dumps(data, indent=1, allow_nan=False))
-    return path
+    text = json.dumps(data, indent=1, allow_nan=False)
+    return _atomic_write(path, lambda f: f.write(text), "w")
