@@ -42,13 +42,16 @@ How the problem is posed on HEVCycle-v0
 
 from __future__ import annotations
 
+import sys
 import time
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
+from tqdm import tqdm
 
 from hev_gym.envs.cycle import CycleBatch, HEVCycleEnv
+from hev_gym.kernels.cycle import LOG_FIELDS
 from hev_gym.powertrain import path_limits, solve, traction_split
 
 INFEASIBLE_COST_KG = 1.0e3
@@ -125,34 +128,6 @@ class ExogenousTrace:
         return int(self.gear.shape[1])
 
 
-class _RecordingBatch(CycleBatch):
-    """A one-car :class:`CycleBatch` that records each sub-step's powertrain inputs."""
-
-    def __init__(self, *args: Any, **kwargs: Any) -> None:
-        self.log: list[tuple[float, float, float, float, float, int]] = []
-        super().__init__(*args, **kwargs)
-
-    def _sub_step(self, pedal_cmd, split, reuse_limits: bool) -> None:
-        w = float(self._powertrain_wheel_speed(self.inner_dt_s)[0])
-        soc = float(self.state["soc"][0])
-        v0 = float(self.state["speed_m_s"][0])
-        mass = float(np.asarray(self.mass_kg).reshape(-1)[0])
-        super()._sub_step(pedal_cmd, split, reuse_limits)
-        st = self.state
-        self.log.append(
-            (
-                w,
-                soc,
-                float(st["throttle"][0]),
-                float(st["brake"][0]),
-                float(st["split"][0]),
-                int(st["gear"][0]),
-                (float(st["speed_m_s"][0]) - v0) / self.inner_dt_s,
-                mass,
-            )
-        )
-
-
 def _env_kwargs(env_or_kwargs: Any) -> dict[str, Any]:
     """Return HEVCycle-v0 constructor kwargs from an env (its own) or a kwargs dict."""
     if isinstance(env_or_kwargs, dict):
@@ -192,20 +167,22 @@ def record_exogenous(
         if cached is not None:
             return cached[0], env
     t0 = time.perf_counter()
-    b = _RecordingBatch(
+    b = CycleBatch(
         env.vehicle, env.cycle, 1, env.decision_dt, env.inner_dt, env.soc_init, env.preview_s
     )
-    b.log.clear()
+    n_inner = b.n_inner
+    logs = []
     i = 0
     while not (b.finished[0] or b.state["failed"][0]):
+        log = np.zeros((1, n_inner, len(LOG_FIELDS)))
         if schedule is None:
-            b.step(None, None)  # A-ECMS splits inside the env
+            b.step(None, None, log=log)  # A-ECMS splits inside the env
         else:
-            b.step(None, np.array([float(schedule[min(i, len(schedule) - 1)])]))
+            b.step(None, np.array([float(schedule[min(i, len(schedule) - 1)])]), log=log)
+        logs.append(log[0])
         i += 1
     wall = time.perf_counter() - t0
-    n_inner = b.n_inner
-    log = np.array(b.log, dtype=float)
+    log = np.concatenate(logs, axis=0)
     n_steps = log.shape[0] // n_inner
     log = log[: n_steps * n_inner]
     w, soc, k, kb, u = (log[:, c] for c in range(5))
@@ -480,6 +457,64 @@ def soc_grid_for(
     return grid[(grid >= battery.soc_min - 1e-12) & (grid <= battery.soc_max + 1e-12)]
 
 
+class DPProgress:
+    """Progress of one :func:`solve_dp` on stderr (stdout stays clean for ``--json``).
+
+    ``mode`` True: a tqdm bar over the stages of every backward pass, with the phase as its
+    description; None: that bar where stderr is a terminal, else one line when the solve
+    starts; False: nothing. Unless False, one line when it finishes.
+    """
+
+    def __init__(self, mode: bool | None, label: str) -> None:
+        self.enabled = mode is not False
+        self.label = label
+        self.t0 = time.perf_counter()
+        use_bar = mode is True or (mode is None and _stderr_is_terminal())
+        self.bar = (
+            tqdm(total=0, desc=f"DP {label}: reference rollout", unit="stage", file=sys.stderr,
+                 leave=False, dynamic_ncols=True)
+            if use_bar
+            else None
+        )
+        if self.enabled and self.bar is None:
+            print(f"DP {label}: solving (reference rollout, transitions, backward and forward "
+                  "passes) ...", file=sys.stderr, flush=True)
+
+    def phase(self, name: str, stages: int = 0) -> None:
+        """Start a phase (``stages``: how many stages it will report)."""
+        if self.bar is not None:
+            self.bar.set_description(f"DP {self.label}: {name}", refresh=False)
+            if stages:
+                self.bar.total += stages
+            self.bar.refresh()
+
+    def advance(self, stages: int = 1) -> None:
+        """Report ``stages`` more stages done."""
+        if self.bar is not None:
+            self.bar.update(stages)
+
+    def finish(self, result: DPResult | None) -> None:
+        """Close the bar; print the one-line summary."""
+        if self.bar is not None:
+            self.bar.close()
+        if not self.enabled:
+            return
+        wall = time.perf_counter() - self.t0
+        if result is None:
+            print(f"DP {self.label}: stopped after {wall:.1f} s", file=sys.stderr, flush=True)
+            return
+        print(f"DP {self.label}: done in {wall:.1f} s, {result.split_schedule.size} stages, "
+              f"fuel {1000.0 * result.fuel_kg:.1f} g, SOC {result.soc_init:.3f} -> "
+              f"{result.soc_final:.3f}", file=sys.stderr, flush=True)
+
+
+def _stderr_is_terminal() -> bool:
+    try:
+        return bool(sys.stderr.isatty())
+    except (AttributeError, ValueError):  # replaced or closed stderr
+        return False
+
+
 def solve_dp(
     env_or_kwargs: Any,
     soc_points: int = 401,
@@ -491,6 +526,7 @@ def solve_dp(
     trace: ExogenousTrace | None = None,
     soc_final: float | None = None,
     zoom: bool = True,
+    progress: bool | None = None,
 ) -> DPResult:
     """Return the DP optimum of a drive cycle of HEVCycle-v0 (least fuel, SOC_end = SOC_init).
 
@@ -512,6 +548,9 @@ def solve_dp(
             that policy, with no SOC correction at all.
         zoom: solve again on a grid of ``soc_points`` fitted to the first optimum's SOC
             range (same transitions; see :func:`_solve_zoomed`).
+        progress: on stderr (:class:`DPProgress`): True a tqdm bar over the stages, None
+            (default) that bar where stderr is a terminal and else a line at the start,
+            False nothing; unless False, a line at the finish.
 
     Raises:
         ValueError: on a bad grid size, window, refine count or env.
@@ -529,6 +568,31 @@ def solve_dp(
         or transition_nodes < 2
     ):
         raise ValueError(f"transition_nodes={transition_nodes!r} must be an integer >= 2 or None")
+    bar = DPProgress(progress, _progress_label(env_or_kwargs))
+    result = None
+    try:
+        result = _solve_dp(env_or_kwargs, soc_points, split_points, soc_window,
+                           transition_nodes, refine, trace, soc_final, zoom, bar)
+    finally:
+        bar.finish(result)
+    return result
+
+
+def _progress_label(env_or_kwargs: Any) -> str:
+    """Return the cycle's name for the progress lines ("cycle" where it has none yet)."""
+    inner = getattr(env_or_kwargs, "unwrapped", env_or_kwargs)
+    cycle = getattr(inner, "cycle", None)
+    if cycle is None and isinstance(env_or_kwargs, dict):
+        cycle = env_or_kwargs.get("cycle", "WLTC")
+    name = getattr(cycle, "name", cycle)
+    return name if isinstance(name, str) else "cycle"
+
+
+def _solve_dp(
+    env_or_kwargs: Any, soc_points: int, split_points: int, soc_window, transition_nodes,
+    refine: int, trace: ExogenousTrace | None, soc_final: float | None, zoom: bool,
+    bar: DPProgress,
+) -> DPResult:
     t_ref = time.perf_counter()
     if trace is None:
         trace, env = record_exogenous(env_or_kwargs)
@@ -547,24 +611,27 @@ def solve_dp(
         raise ValueError(
             f"soc_final={soc_final!r} must lie in the SOC grid window [{grid[0]:.4f}, {grid[-1]:.4f}]"
         )
-    result = _solve_zoomed(env, trace, grid, splits, nodes, target, zoom)
+    result = _solve_zoomed(env, trace, grid, splits, nodes, target, zoom, bar=bar)
     result.timings_s["reference"] = ref_s
-    for _ in range(int(refine)):
+    for i in range(int(refine)):
+        bar.phase(f"replay of the optimum {i + 1}/{int(refine)}")
         t0 = time.perf_counter()
         trace, _env = record_exogenous(env_or_kwargs, schedule=result.split_schedule)
         ref_s = time.perf_counter() - t0
-        result = _solve_zoomed(env, trace, grid, splits, nodes, target, zoom)
+        result = _solve_zoomed(env, trace, grid, splits, nodes, target, zoom, bar=bar)
         result.timings_s["reference"] = ref_s
     return result
 
 
+PROGRESS_EVERY_STAGES = 50
+"""The backward pass reports its stages to the progress bar in blocks of this many."""
 ZOOM_MARGIN = 0.005
 """SOC margin [-] kept around the first pass's optimal trajectory by the zoomed grid."""
 
 
 def _solve_zoomed(
     env, trace, grid, splits, nodes, soc_final: float, zoom: bool,
-    tr: Transitions | None = None,
+    tr: Transitions | None = None, bar: DPProgress | None = None,
 ) -> DPResult:
     """Return the DP optimum on ``grid``, then (``zoom``) on a grid of as many points
     fitted to that optimum's SOC range: the same transitions, a finer spacing.
@@ -575,7 +642,7 @@ def _solve_zoomed(
     second pass brings 401 points to the 1601-point accuracy for one more backward pass.
     The zoom is kept only when its optimum stays off the zoomed window's edges.
     """
-    result = _solve_on_trace(env, trace, grid, splits, nodes, soc_final, tr)
+    result = _solve_on_trace(env, trace, grid, splits, nodes, soc_final, tr, bar)
     if not zoom or not result.feasible:
         return result
     battery = env.vehicle.battery
@@ -586,7 +653,7 @@ def _solve_zoomed(
     if hi - lo >= 0.999 * (grid[-1] - grid[0]):
         return result
     fine = soc_grid_for(env.soc_init, grid.size, (lo, hi), battery, anchor=soc_final)
-    zoomed = _solve_on_trace(env, trace, fine, splits, nodes, soc_final, result.transitions)
+    zoomed = _solve_on_trace(env, trace, fine, splits, nodes, soc_final, result.transitions, bar)
     if zoomed.touches_window or not zoomed.feasible or zoomed.fuel_kg > result.fuel_kg:
         return result
     zoomed.timings_s["transitions"] = result.timings_s["transitions"]
@@ -598,16 +665,21 @@ def _solve_zoomed(
 
 def _solve_on_trace(
     env, trace: ExogenousTrace, grid, splits, nodes, soc_final: float,
-    tr: Transitions | None = None,
+    tr: Transitions | None = None, bar: DPProgress | None = None,
 ) -> DPResult:
     """Return the DP optimum on one set of exogenous inputs (backward + forward pass) that
-    ends at ``soc_final`` (``tr``: the stage transitions at ``nodes``, if already known)."""
+    ends at ``soc_final`` (``tr``: the stage transitions at ``nodes``, if already known;
+    ``bar``: where to report the stages)."""
     vehicle = env.vehicle
     soc0 = env.soc_init
     t0 = time.perf_counter()
     if tr is None:
+        if bar is not None:
+            bar.phase("stage transitions")
         tr = stage_transitions(vehicle, trace, nodes, splits)
     t1 = time.perf_counter()
+    if bar is not None:
+        bar.phase(f"backward pass on {grid.size} SOC points", trace.n_steps)
     a = _interp_matrix(nodes, grid)  # (n_grid, n_nodes)
     n, ng, big = trace.n_steps, grid.size, INFEASIBLE_COST_KG
     lo, step = grid[0], grid[1] - grid[0]
@@ -636,7 +708,11 @@ def _solve_on_trace(
         q = np.where(a @ infeasible[t] > 0.0, big + fuel, q)
         j_next = np.minimum(q.min(axis=1), big)
         cost_to_go[t] = j_next
+        if bar is not None and t % PROGRESS_EVERY_STAGES == 0:
+            bar.advance(min(PROGRESS_EVERY_STAGES, n - t))
     t2 = time.perf_counter()
+    if bar is not None:
+        bar.phase("forward pass")
     # forward pass at the actual SOC
     schedule = np.empty(n)
     soc_traj = np.empty(n + 1)

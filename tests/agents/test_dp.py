@@ -219,3 +219,19 @@ def test_tune_ecms_without_a_bracket_raises_or_returns_the_closest_end():
         tune_ecms(make, low=0.05, high=0.1)  # electricity nearly free: both ends deplete
     s, dsoc = tune_ecms(make, low=0.05, high=0.1, strict=False)
     assert s in (0.05, 0.1) and dsoc < -0.01
+
+
+def test_progress_goes_to_stderr_only_and_can_be_switched_off(capsys):
+    tiny = {"cycle": (T_S[:31], V_M_S[:31])}
+    kw = dict(soc_points=21, split_points=5, soc_window=WINDOW, refine=0)
+    solve_dp(tiny, progress=None, **kw)  # stderr is not a terminal here: two lines
+    out, err = capsys.readouterr()
+    assert out == ""
+    lines = err.strip().splitlines()
+    assert len(lines) == 2 and "solving" in lines[0] and "done in" in lines[1]
+    assert "30 stages" in lines[1] and "fuel" in lines[1]
+    solve_dp(tiny, progress=True, **kw)  # the tqdm bar over the stages, then the summary
+    out, err = capsys.readouterr()
+    assert out == "" and "backward pass" in err and "stage" in err and "done in" in err
+    solve_dp(tiny, progress=False, **kw)
+    assert capsys.readouterr() == ("", "")
