@@ -48,6 +48,10 @@ KWARGS = (
     "render_mode",
 )
 
+RENDER_MODES = ("rgb_array", "human")
+"""``rgb_array``: the speed trace with the car on it (:func:`hev_gym.envs.render.cycle_frame`);
+``human``: the same in a window, offscreen only where no display is usable."""
+
 CHARGE_SUSTAINING_S = 2.5
 """Equivalence factor of the ``charge_sustaining`` objective (as HEVLap-v0's)."""
 SOC_TERMINAL_WEIGHT = 10.0
@@ -123,9 +127,11 @@ def validate_kwargs(
     preview_s: float,
     render_mode: str | None,
     unknown: dict[str, Any],
+    render_modes: tuple[str, ...] = RENDER_MODES,
 ) -> int:
     """Return the number of physics sub-steps per env step; raise ``ValueError`` naming a
-    bad or unknown kwarg (shared by the single and the vector env)."""
+    bad or unknown kwarg (shared by the single and the vector env, whose ``render_modes``
+    differ)."""
     if unknown:
         name = sorted(unknown)[0]
         raise unknown_name_error("HEVCycle-v0 kwarg", name, KWARGS)
@@ -133,11 +139,8 @@ def validate_kwargs(
         raise unknown_name_error("control mode", control, CONTROL_MODES)
     if objective not in OBJECTIVES:
         raise unknown_name_error("objective", objective, OBJECTIVES)
-    if render_mode is not None:
-        raise ValueError(
-            f"render_mode={render_mode!r} is not supported; HEVCycle-v0 draws nothing, so "
-            "render_mode must be None (figures: hev_gym.plots on the episode trace)"
-        )
+    if render_mode is not None and render_mode not in render_modes:
+        raise unknown_name_error("render_mode", str(render_mode), render_modes)
     for name, value in (
         ("alpha", alpha),
         ("soc_init", soc_init),
@@ -750,16 +753,17 @@ class HEVCycleEnv(gym.Env):
     | `dt` | `1.0` | s, env step |
     | `inner_dt` | `0.1` | s, pedal/gearbox/powertrain/chassis step |
     | `preview_s` | `10.0` | s of trace ahead in the observation (0: none) |
-    | `render_mode` | `None` | only None: the env draws nothing (use ``hev_gym.plots``) |
+    | `render_mode` | `None` | `rgb_array` (the speed trace with the car on it), `human` (the same in a window) |
 
-    Unknown kwargs raise ``ValueError`` with the nearest valid name.
+    Unknown kwargs raise ``ValueError`` with the nearest valid name. Without a usable
+    display, ``human`` draws its frames offscreen and warns once (never ends the process).
 
     ## Version History
 
     * v0: initial release.
     """
 
-    metadata = {"render_modes": [], "render_fps": 1}
+    metadata = {"render_modes": list(RENDER_MODES), "render_fps": 1}
 
     def __init__(
         self,
@@ -825,6 +829,7 @@ class HEVCycleEnv(gym.Env):
         self.observation_space = spaces.Box(-10.0, 10.0, (len(self.obs_names),), dtype=np.float32)
         self.done = False
         self._has_reset = False
+        self._window = None
 
     @property
     def dt(self) -> float:
@@ -842,6 +847,8 @@ class HEVCycleEnv(gym.Env):
         self.batch.reset(np.ones(1, dtype=bool))
         self.done = False
         self._has_reset = True
+        if self.render_mode == "human":
+            self.render()
         return self.batch.observe()[0], self._info({}, terminated=False)
 
     def step(self, action: ArrayLike) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
@@ -861,7 +868,29 @@ class HEVCycleEnv(gym.Env):
         }
         reward = float(sum(terms.values()))
         self.done = terminated
+        if self.render_mode == "human":
+            self.render()
         return b.observe()[0], reward, terminated, False, self._info(terms, terminated)
+
+    # -- rendering ----------------------------------------------------------------------
+    def render(self) -> np.ndarray | None:
+        """Return the ``rgb_array`` frame (the speed trace with the car on it); show it in
+        ``human`` mode (returns None); None without a render mode."""
+        if self.render_mode is None:
+            return None
+        from hev_gym.envs.render import cycle_frame, show_human
+
+        frame = cycle_frame(self.batch, 0)
+        if self.render_mode == "human":
+            show_human(self, frame)
+            return None
+        return frame
+
+    def close(self) -> None:
+        """Close the window if one is open."""
+        from hev_gym.envs.render import close_renderers
+
+        close_renderers(self)
 
     def _info(self, terms: dict[str, float], terminated: bool) -> dict[str, Any]:
         b = self.batch

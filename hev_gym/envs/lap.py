@@ -147,6 +147,10 @@ class HEVLapEnv(gym.Env):
     | `max_time_s` | `240·laps` | truncation |
     | `render_mode` | `None` | `rgb_array`, `human` |
 
+    ``human`` shows MuJoCo's viewer (MuJoCo chassis) or a window of the ``rgb_array``
+    frame (point chassis); without a usable display it draws the frames offscreen and
+    warns once (never ends the process).
+
     ## Version History
 
     * v0: initial release.

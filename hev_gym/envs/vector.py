@@ -29,6 +29,9 @@ from hev_gym.vehicle import VehicleDesign, load_vehicle
 
 __all__ = ["HEVCycleVectorEnv"]
 
+VECTOR_RENDER_MODES = ("rgb_array",)
+"""``rgb_array``: a list of one frame per sub-env (as Gymnasium's numpy-batched vector envs)."""
+
 
 class HEVCycleVectorEnv(VectorEnv):
     """N ``HEVCycle-v0`` envs in one numpy batch.
@@ -49,10 +52,12 @@ class HEVCycleVectorEnv(VectorEnv):
     spaces batched. ``info`` is a dict of arrays (N,), each key with its ``_key`` mask;
     ``info["energy_audit"]`` is present with its mask ``_energy_audit`` True where a
     sub-env ended this step. The env is deterministic: its state never depends on the
-    seed (the seed only seeds ``np_random``).
+    seed (the seed only seeds ``np_random``). With ``render_mode="rgb_array"``, ``render()``
+    returns a list of one frame per sub-env.
     """
 
-    metadata = {"autoreset_mode": AutoresetMode.NEXT_STEP, "render_modes": []}
+    metadata = {"autoreset_mode": AutoresetMode.NEXT_STEP, "render_modes": ["rgb_array"],
+                "render_fps": 1}
 
     def __init__(
         self,
@@ -101,6 +106,7 @@ class HEVCycleVectorEnv(VectorEnv):
             preview_s=preview_s,
             render_mode=render_mode,
             unknown=unknown,
+            render_modes=VECTOR_RENDER_MODES,
         )
         try:
             mode = (
@@ -115,8 +121,8 @@ class HEVCycleVectorEnv(VectorEnv):
 
         self.num_envs = int(num_envs)
         self.autoreset_mode = mode
-        self.metadata = {"autoreset_mode": mode, "render_modes": []}
-        self.render_mode = None
+        self.metadata = {**type(self).metadata, "autoreset_mode": mode}
+        self.render_mode = render_mode
         self.design = load_vehicle(vehicle, **{"battery.soc_init": float(soc_init)})
         self.vehicle = self.design.build()
         self.cycle = load_cycle(cycle)
@@ -272,9 +278,14 @@ class HEVCycleVectorEnv(VectorEnv):
         """Return the energy audit of every sub-env's episode so far, each (N,)."""
         return self.batch.audit()
 
-    def render(self) -> None:
-        """Return None: HEVCycle-v0 draws nothing (render_mode is always None)."""
-        return None
+    def render(self) -> list[np.ndarray] | None:
+        """Return one ``rgb_array`` frame per sub-env (the speed trace with its car on it,
+        as the single env draws it); None without a render mode."""
+        if self.render_mode is None:
+            return None
+        from hev_gym.envs.render import cycle_frame
+
+        return [cycle_frame(self.batch, i) for i in range(self.num_envs)]
 
     # -- copies ---------------------------------------------------------------------------
     def __getstate__(self) -> dict[str, Any]:

@@ -444,7 +444,7 @@ def test_aecms_policy_refuses_driver_control():
         ({"preview_s": float("nan")}, "preview_s=nan"),
         ({"alpha": -1.0}, "alpha=-1.0"),
         ({"alpha": "1"}, "alpha='1'"),
-        ({"render_mode": "rgb_array"}, "render_mode='rgb_array'"),
+        ({"render_mode": "ansi"}, "render_mode 'ansi'"),
         ({"cylce": "UDDS"}, "did you mean 'cycle'"),
         ({"cycle": "WLTX"}, "'WLTX'"),
         ({"vehicle": "thesis_neutrl"}, "thesis_neutral"),
