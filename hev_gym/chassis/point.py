@@ -15,8 +15,8 @@ equilibrium (4)(5):
 
 with ax the longitudinal acceleration of the previous physics step and Maero = −pitch
 moment of ``Aero.forces`` (the thesis counts nose-up > 0). Each axle's force is twice
-the Bakker combined-slip force of one tyre at Wi/2 (``tire.py``, evaluated by
-``fast_tire``): no roll and no lateral load transfer. The aligning torque loads the
+the Bakker combined-slip force of one tyre at Wi/2 (``tire.py``, evaluated by the tyre
+kernel ``hev_gym.kernels.tire``): no roll and no lateral load transfer. The aligning torque loads the
 steering rather than the body and is left out of the yaw balance (< 3 % of the lateral
 forces' yaw moment); the pure-slip cap of ``Tire.combined_forces`` is left out too (it
 changes the forces by < 2e-4, ``tire.py``). Aerodynamics (96)-(99) and rolling
@@ -40,13 +40,18 @@ linearly implicitly: with k = ∂Fx/∂κ·Re/max(|vx,w|, v_reg) ≥ 0,
 where Cr is a Coulomb friction torque (friction brakes + rolling resistance ϕ·Fz·Re,
 (9)) of capacity ΣCb + ϕ·ΣFz·Re: it takes whatever value in [−cap, cap] stops the axle
 this step (stick: it stays exactly at rest, never reverses) and otherwise ±cap against
-the rotation. The loop runs 2·10^5 times per simulated 1000 s, so it is plain float math
-with the tyre written out inline (no numpy, no calls).
+the rotation.
+
+The step loop is compiled (``hev_gym.kernels.chassis.point_step``, which other compiled
+code may call directly); :class:`PointChassis` keeps its state in one flat array and
+turns it into a ``ChassisState`` after each call.
 """
 
 from __future__ import annotations
 
 import math
+
+import numpy as np
 
 from hev_gym.chassis.base import (
     Chassis,
@@ -56,11 +61,56 @@ from hev_gym.chassis.base import (
     WheelCommand,
     wheel_arrays,
 )
-from hev_gym.chassis.fast_tire import ScalarTire
 from hev_gym.constants import GRAVITY_M_S2
+from hev_gym.kernels import chassis as kernel
+from hev_gym.kernels.chassis import (
+    P_DRIVE,
+    P_FZF,
+    P_FZR,
+    P_SLIP,
+    P_WF,
+    P_WR,
+    POINT_STATE,
+    PointTables,
+)
 
 DEFAULT_PHYSICS_DT_S = 0.005
 """Point-chassis step [s] (SPEC §2.9: ≤ 5 ms)."""
+
+_ENERGY_NAMES = ("drive_J", "brake_J", "rolling_J", "aero_J", "tyre_slip_J")
+"""``energy_J`` keys, in the order of the state's energy slots (P_DRIVE .. P_SLIP)."""
+
+
+def point_tables(setup: ChassisSetup, physics_dt_s: float,
+                 slip_speed_floor_m_s: float) -> PointTables:
+    """Return the :class:`~hev_gym.kernels.chassis.PointTables` of a chassis setup."""
+    s = setup
+    wf, wr = s.static_axle_loads_N
+    k = s.radial_stiffness_N_m
+    aero = s.aero
+    return PointTables(
+        tire=s.tire.tables,
+        physics_dt_s=float(physics_dt_s),
+        gravity_m_s2=GRAVITY_M_S2,
+        inv_wheelbase_per_m=1.0 / s.wheelbase_m,
+        cg_to_front_m=s.cg_to_front_m,
+        cg_to_rear_m=s.cg_to_rear_m,
+        cg_height_m=s.cg_height_m,
+        slip_speed_floor_m_s=float(slip_speed_floor_m_s),
+        rolling_resistance=s.rolling_resistance,
+        drag_N_s2_m2=float(aero.drag_N_s2_m2),  # (96) body + (99) add-on induced drag
+        side_N_s2_m2=float(aero.side_N_s2_m2),  # (97)
+        lift_N_s2_m2=float(aero.body_lift_N_s2_m2) + float(aero.addon_lift_N_s2_m2),  # (98)
+        pitch_N_s2=-float(aero.design.lift_point_m) * float(aero.addon_lift_N_s2_m2),  # at xL
+        # rolling radius Re = Rw − pw at the static load (18), per axle
+        rolling_radius_front_m=s.wheel_radius_m - 0.5 * wf / k,
+        rolling_radius_rear_m=s.wheel_radius_m - 0.5 * wr / k,
+        axle_inertia_front_kg_m2=s.wheel_inertia_kg_m2[0] + s.wheel_inertia_kg_m2[1],
+        axle_inertia_rear_kg_m2=s.wheel_inertia_kg_m2[2] + s.wheel_inertia_kg_m2[3],
+        half_track_front_m=0.5 * s.track_front_m,
+        half_track_rear_m=0.5 * s.track_rear_m,
+        yaw_inertia_per_kg_m2=s.yaw_inertia_kg_m2 / s.total_mass_kg,
+    )
 
 
 class PointChassis(Chassis):
@@ -69,6 +119,10 @@ class PointChassis(Chassis):
     Args:
         setup: the shared physical parameters (``ChassisSetup.from_vehicle``).
         options: numerical options; ``physics_dt_s`` defaults to 5 ms.
+
+    Attributes:
+        tables: the kernel's :class:`~hev_gym.kernels.chassis.PointTables`.
+        flat_state: the kernel's state (``kernel.POINT_STATE`` names its entries).
     """
 
     kind = "point"
@@ -77,32 +131,17 @@ class PointChassis(Chassis):
         options = options or ChassisOptions()
         super().__init__(setup, options)
         self.physics_dt_s = options.physics_dt_s or DEFAULT_PHYSICS_DT_S
-        self._tire = ScalarTire(setup.tire)
-        self._table = self._tire.load_table()
-        s = setup
-        wf, wr = s.static_axle_loads_N
-        k = s.radial_stiffness_N_m
-        # rolling radius Re = Rw − pw at the static load (18), per axle
-        self._re_axle = (s.wheel_radius_m - 0.5 * wf / k, s.wheel_radius_m - 0.5 * wr / k)
-        self._j_axle = (s.wheel_inertia_kg_m2[0] + s.wheel_inertia_kg_m2[1],
-                        s.wheel_inertia_kg_m2[2] + s.wheel_inertia_kg_m2[3])
-        self._half_tracks = (0.5 * s.track_front_m, 0.5 * s.track_rear_m)
-        self._iz_per_kg = s.yaw_inertia_kg_m2 / s.total_mass_kg
-        aero = s.aero
-        self._aero_k = (
-            float(aero.drag_N_s2_m2),  # (96) body + (99) add-on induced drag
-            float(aero.side_N_s2_m2),  # (97)
-            float(aero.body_lift_N_s2_m2) + float(aero.addon_lift_N_s2_m2),  # (98)
-            -float(aero.design.lift_point_m) * float(aero.addon_lift_N_s2_m2),  # at xL
-        )
-        self._energy: dict[str, float] = {}
+        self.tables = point_tables(setup, self.physics_dt_s, options.slip_speed_floor_m_s)
+        self.flat_state = np.zeros(len(POINT_STATE))
+        self._rack = 0.0
+        self._steer = (0.0, 0.0)
         self._reset_vars(0.0, 0.0, 0.0, 0.0)
 
     # ------------------------------------------------------------------ public API
 
     def reset(self, x_m: float = 0.0, y_m: float = 0.0, yaw_rad: float = 0.0,
               speed_m_s: float = 0.0) -> ChassisState:
-        """Return the state of the car at (x, y, yaw), rolling straight at ``speed_m_s``."""
+        """Return the state of the car placed on its wheels, rolling straight at speed."""
         for name, v in (("x_m", x_m), ("y_m", y_m), ("yaw_rad", yaw_rad),
                         ("speed_m_s", speed_m_s)):
             if not math.isfinite(float(v)):
@@ -120,12 +159,10 @@ class PointChassis(Chassis):
         if begun is None:
             return self._state
         n, self._steer = begun
-        self._integrate(n, cmd._drive, cmd._brake)
-        if not math.isfinite(self._x + self._y + self._yaw + self._vx + self._vy + self._r
-                             + self._w_axle[0] + self._w_axle[1]):
+        if not kernel.point_step(self.tables, self.flat_state, cmd.drive_torque_Nm,
+                                 cmd.brake_torque_Nm, self._steer[0], self._steer[1],
+                                 self._mass_kg, n):
             self._health = "nan"
-        # reported ax: the body-x acceleration averaged over the step
-        self._ax_report = self._ax_sum / n
         self._state = self._make_state()
         return self._state
 
@@ -137,284 +174,40 @@ class PointChassis(Chassis):
         ``tyre_slip_J`` dissipated; ``kinetic_J`` = ½m(vx²+vy²) + ½Iz·r² + Σ½Jaxle·ωaxle².
         drive_J − Σ dissipated − Δkinetic_J is the integration error.
         """
-        out = dict(self._energy)
+        st = self.flat_state.tolist()
+        out = dict(zip(_ENERGY_NAMES, st[P_DRIVE:P_SLIP + 1], strict=True))
+        x, y, yaw, vx, vy, r, w_f, w_r = st[:8]
+        pt = self.tables
         out["kinetic_J"] = (
-            0.5 * self._mass_kg * (self._vx**2 + self._vy**2)
-            + 0.5 * self._iz_per_kg * self._mass_kg * self._r**2
-            + 0.5 * self._j_axle[0] * self._w_axle[0] ** 2
-            + 0.5 * self._j_axle[1] * self._w_axle[1] ** 2
+            0.5 * self._mass_kg * (vx**2 + vy**2)
+            + 0.5 * pt.yaw_inertia_per_kg_m2 * self._mass_kg * r**2
+            + 0.5 * pt.axle_inertia_front_kg_m2 * w_f**2
+            + 0.5 * pt.axle_inertia_rear_kg_m2 * w_r**2
         )
         return out
 
     # ------------------------------------------------------------------ internals
 
     def _reset_vars(self, x: float, y: float, yaw: float, speed: float) -> None:
-        self._x, self._y, self._yaw = x, y, yaw
-        self._vx, self._vy, self._r = speed, 0.0, 0.0
-        self._w_axle = (speed / self._re_axle[0], speed / self._re_axle[1])
-        self._ax = 0.0
-        self._ax_sum = 0.0
-        self._ax_report = 0.0
-        self._time = 0.0
+        st = self.flat_state
+        st[:] = 0.0
+        st[:6] = (x, y, yaw, speed, 0.0, 0.0)
+        st[P_WF] = speed / self.tables.rolling_radius_front_m
+        st[P_WR] = speed / self.tables.rolling_radius_rear_m
+        wf, wr = self.setup.static_axle_loads_N
+        st[P_FZF], st[P_FZR] = 0.5 * wf, 0.5 * wr
         self._rack = 0.0
         self._steer = (0.0, 0.0)
-        wf, wr = self.setup.static_axle_loads_N
-        self._wheel_report = (0.5 * wf, 0.5 * wr, 0.0, 0.0, 0.0, 0.0)
-        self._energy = {"drive_J": 0.0, "brake_J": 0.0, "rolling_J": 0.0, "aero_J": 0.0,
-                        "tyre_slip_J": 0.0}
-
-    def _integrate(self, n: int, drive: list[float], brake: list[float]) -> None:
-        """Advance n physics steps (plain float math, see the module docstring).
-
-        The tyre of each axle is ``ScalarTire.forces`` (combined slip, no pure-slip
-        cap, no Mz) and its coefficients ``LoadTable.lookup``, both written out inline:
-        this loop runs 2·10^5 times per simulated 1000 s and a Python call costs as much
-        as the arithmetic. ``tests/chassis/test_point_chassis.py`` checks the inline tyre
-        against ``Tire.combined_forces``.
-        """
-        s = self.setup
-        table = self._table
-        rows, inv_step = table.rows, table.inv_step
-        table_min, table_max = table.min_N, table.max_N
-        exact = self._tire.coefficients
-        cx, cy, r2d = self._tire.shape_x, self._tire.shape_y, 180.0 / math.pi
-        dt = self.physics_dt_s
-        m = self._mass_kg
-        inv_m = 1.0 / m
-        inv_iz = 1.0 / (self._iz_per_kg * m)
-        mg = m * GRAVITY_M_S2
-        inv_l = 1.0 / s.wheelbase_m
-        b, c, h = s.cg_to_front_m, s.cg_to_rear_m, s.cg_height_m
-        vreg = self.options.slip_speed_floor_m_s
-        phi = s.rolling_resistance
-        kd, ks, kl, kp_pitch = self._aero_k
-        # single-track front steer: the mean of the Ackermann pair
-        delta = 0.5 * (self._steer[0] + self._steer[1])
-        cd, sd = math.cos(delta), math.sin(delta)
-        re_f, re_r = self._re_axle
-        j_f, j_r = self._j_axle
-        half_f, half_r = self._half_tracks
-        td_fl, td_fr, td_rl, td_rr = drive
-        tb_fl, tb_fr, tb_rl, tb_rr = brake
-        td_f, td_r = td_fl + td_fr, td_rl + td_rr
-        tb_f, tb_r = tb_fl + tb_fr, tb_rl + tb_rr
-        roll_f, roll_r = 2.0 * phi * re_f, 2.0 * phi * re_r  # (9) as axle torque per N
-        # left/right differences (torque vectoring, ESP braking) -> yaw moment
-        split_f = td_fl != td_fr or tb_fl != tb_fr
-        split_r = td_rl != td_rr or tb_rl != tb_rr
-        atan, sqrt, sin, cos = math.atan, math.sqrt, math.sin, math.cos
-        x, y, yaw, vx, vy, r = self._x, self._y, self._yaw, self._vx, self._vy, self._r
-        w_f, w_r = self._w_axle
-        ax = self._ax
-        # energy sums: Σω and Σ|ω| per axle (drive and brake work, the torques are
-        # constant over the call; a slipping brake acts with its full torque), Σ Cr·ω
-        sum_w_f = sum_w_r = abs_w_f = abs_w_r = e_resist = e_aero = e_slip = 0.0
-        ax_sum = 0.0
-        kap_f = kap_r = alp_f = alp_r = fzf = fzr = 0.0
-        for _ in range(n):
-            drag = kd * vx * abs(vx)  # (96) + (99)
-            side = ks * vy * abs(vy)  # (97)
-            vx2 = vx * vx
-            lift = kl * vx2  # (98) + add-on
-            maero = -kp_pitch * vx2  # thesis Maero, nose-up > 0
-            # (4)(5) axle loads at α = 0, per tyre
-            fzf = 0.5 * (mg * c - m * ax * h - (maero + drag * h + lift * c)) * inv_l
-            fzr = 0.5 * (mg * b + m * ax * h + (maero + drag * h - lift * b)) * inv_l
-            if fzf < 0.0:
-                fzf = 0.0
-            if fzr < 0.0:
-                fzr = 0.0
-            sum_mz = 0.0
-            # ================================================= front axle at (b, 0)
-            vfy = vy + r * b
-            vl = vx * cd + vfy * sd
-            vt = -vx * sd + vfy * cd
-            vden = vl if vl > vreg else (-vl if -vl > vreg else vreg)
-            kap_f = (w_f * re_f - vl) / vden
-            alp_f = atan(-vt / vden)
-            fx0 = fy = dfx = dx = dy = 0.0
-            if fzf > 0.0:
-                if table_min <= fzf < table_max:  # LoadTable.lookup
-                    u = fzf * inv_step
-                    i = int(u)
-                    t = u - i
-                    q = rows[i]
-                    bx, dx, ex = q[0] + t * q[1], q[2] + t * q[3], q[4] + t * q[5]
-                    by, dy, ey = q[6] + t * q[7], q[8] + t * q[9], q[10] + t * q[11]
-                    kp, ap = q[18] + t * q[19], q[20] + t * q[21]
-                else:
-                    bx, dx, ex, by, dy, ey, _, _, _, kp, ap = exact(fzf)
-                sx = kap_f / kp  # ScalarTire.forces, normalised combined slip
-                sy = alp_f / ap
-                sn = sqrt(sx * sx + sy * sy)
-                if sn < 1e-12:
-                    dfx = 100.0 * dx * cx * bx
-                else:
-                    wx = sx / sn
-                    wy = sy / sn
-                    bxx = bx * 100.0 * sn * kp
-                    ph = bxx - ex * (bxx - atan(bxx))
-                    ca = cx * atan(ph)
-                    f0 = dx * sin(ca)
-                    fx0 = wx * f0
-                    dfx = (wy * wy / (kp * sn) * f0 + wx * wx * 100.0 * dx * cos(ca) * cx
-                           / (1.0 + ph * ph) * bx * (1.0 - ex + ex / (1.0 + bxx * bxx)))
-                    byy = by * sn * ap * r2d
-                    ph = byy - ey * (byy - atan(byy))
-                    fy = wy * dy * sin(cy * atan(ph))
-            fx0 *= 2.0  # two tyres
-            fy *= 2.0
-            # linearly implicit spin with the Coulomb brake + rolling resistance (9)
-            kx = (2.0 * dfx * re_f / vden) if dfx > 0.0 else 0.0
-            jp = j_f + dt * re_f * kx
-            cap = tb_f + roll_f * fzf
-            tr = -jp * w_f / dt - (td_f - re_f * fx0)
-            stuck = False
-            if tr > cap:
-                tr = cap
-                dw = dt * (td_f - re_f * fx0 + tr) / jp
-                w_f += dw
-            elif tr < -cap:
-                tr = -cap
-                dw = dt * (td_f - re_f * fx0 + tr) / jp
-                w_f += dw
-            else:  # stick: the wheel stops and stays at rest
-                dw = -w_f
-                w_f = 0.0
-                stuck = True
-            fx = fx0 + kx * dw
-            if split_f and not stuck and dx > 0.0:
-                # F_R - F_L from the wheels' net torques; a rolling wheel's friction
-                # torques act with their full capacity against the rotation
-                dfr = td_fr - td_fl
-                if tb_fr != tb_fl:  # cap >= tb_f > 0 here
-                    dfr += tr * (tb_fr - tb_fl) / cap
-                dfr /= re_f
-                use = 0.5 * fy / dy
-                lim = dx * sqrt(1.0 - use * use) if use * use < 1.0 else 0.0
-                lim = 2.0 * (lim - 0.5 * abs(fx))
-                if lim < 0.0:
-                    lim = 0.0
-                dfr = lim if dfr > lim else (-lim if dfr < -lim else dfr)
-                sum_mz = half_f * dfr * cd
-            sum_fx = fx * cd - fy * sd
-            fby = fx * sd + fy * cd
-            sum_fy = fby
-            sum_mz += b * fby
-            sum_w_f += w_f
-            abs_w_f += w_f if w_f > 0.0 else -w_f
-            e_resist += tr * w_f
-            e_slip += fx * (w_f * re_f - vl) - fy * vt
-            # ================================================= rear axle at (-c, 0)
-            vl = vx
-            vt = vy - r * c
-            vden = vl if vl > vreg else (-vl if -vl > vreg else vreg)
-            kap_r = (w_r * re_r - vl) / vden
-            alp_r = atan(-vt / vden)
-            fx0 = fy = dfx = dx = dy = 0.0
-            if fzr > 0.0:
-                if table_min <= fzr < table_max:
-                    u = fzr * inv_step
-                    i = int(u)
-                    t = u - i
-                    q = rows[i]
-                    bx, dx, ex = q[0] + t * q[1], q[2] + t * q[3], q[4] + t * q[5]
-                    by, dy, ey = q[6] + t * q[7], q[8] + t * q[9], q[10] + t * q[11]
-                    kp, ap = q[18] + t * q[19], q[20] + t * q[21]
-                else:
-                    bx, dx, ex, by, dy, ey, _, _, _, kp, ap = exact(fzr)
-                sx = kap_r / kp
-                sy = alp_r / ap
-                sn = sqrt(sx * sx + sy * sy)
-                if sn < 1e-12:
-                    dfx = 100.0 * dx * cx * bx
-                else:
-                    wx = sx / sn
-                    wy = sy / sn
-                    bxx = bx * 100.0 * sn * kp
-                    ph = bxx - ex * (bxx - atan(bxx))
-                    ca = cx * atan(ph)
-                    f0 = dx * sin(ca)
-                    fx0 = wx * f0
-                    dfx = (wy * wy / (kp * sn) * f0 + wx * wx * 100.0 * dx * cos(ca) * cx
-                           / (1.0 + ph * ph) * bx * (1.0 - ex + ex / (1.0 + bxx * bxx)))
-                    byy = by * sn * ap * r2d
-                    ph = byy - ey * (byy - atan(byy))
-                    fy = wy * dy * sin(cy * atan(ph))
-            fx0 *= 2.0
-            fy *= 2.0
-            kx = (2.0 * dfx * re_r / vden) if dfx > 0.0 else 0.0
-            jp = j_r + dt * re_r * kx
-            cap = tb_r + roll_r * fzr
-            tr = -jp * w_r / dt - (td_r - re_r * fx0)
-            stuck = False
-            if tr > cap:
-                tr = cap
-                dw = dt * (td_r - re_r * fx0 + tr) / jp
-                w_r += dw
-            elif tr < -cap:
-                tr = -cap
-                dw = dt * (td_r - re_r * fx0 + tr) / jp
-                w_r += dw
-            else:
-                dw = -w_r
-                w_r = 0.0
-                stuck = True
-            fx = fx0 + kx * dw
-            if split_r and not stuck and dx > 0.0:
-                dfr = td_rr - td_rl
-                if tb_rr != tb_rl:
-                    dfr += tr * (tb_rr - tb_rl) / cap
-                dfr /= re_r
-                use = 0.5 * fy / dy
-                lim = dx * sqrt(1.0 - use * use) if use * use < 1.0 else 0.0
-                lim = 2.0 * (lim - 0.5 * abs(fx))
-                if lim < 0.0:
-                    lim = 0.0
-                dfr = lim if dfr > lim else (-lim if dfr < -lim else dfr)
-                sum_mz += half_r * dfr
-            sum_fx += fx
-            sum_fy += fy
-            sum_mz -= c * fy
-            sum_w_r += w_r
-            abs_w_r += w_r if w_r > 0.0 else -w_r
-            e_resist += tr * w_r
-            e_slip += fx * (w_r * re_r - vl) - fy * vt
-            # ================================================= body, semi-implicit Euler
-            ax = (sum_fx - drag) * inv_m  # body-x acceleration of the CG
-            e_aero += drag * vx + side * vy
-            vx_new = vx + dt * (ax + r * vy)
-            vy += dt * ((sum_fy - side) * inv_m - r * vx)
-            vx = vx_new
-            r += dt * sum_mz * inv_iz
-            yaw += dt * r
-            cyaw, syaw = cos(yaw), sin(yaw)
-            x += dt * (vx * cyaw - vy * syaw)
-            y += dt * (vx * syaw + vy * cyaw)
-            ax_sum += ax
-        self._x, self._y, self._yaw, self._vx, self._vy, self._r = x, y, yaw, vx, vy, r
-        self._w_axle = (w_f, w_r)
-        self._ax = ax
-        self._ax_sum = ax_sum
-        self._time += n * dt
-        self._wheel_report = (max(fzf, 0.0), max(fzr, 0.0), kap_f, kap_r, alp_f, alp_r)
-        en = self._energy
-        e_brake = tb_f * abs_w_f + tb_r * abs_w_r
-        en["drive_J"] += (td_f * sum_w_f + td_r * sum_w_r) * dt
-        en["brake_J"] += e_brake * dt
-        en["rolling_J"] += (-e_resist - e_brake) * dt
-        en["aero_J"] += e_aero * dt
-        en["tyre_slip_J"] += e_slip * dt
 
     def _set_mass(self, mass_kg: float) -> None:
         self._mass_kg = mass_kg  # Iz follows as m·kz² (kz fixed)
 
     def _make_state(self) -> ChassisState:
-        vx, vy, r = self._vx, self._vy, self._r
-        fzf, fzr, kap_f, kap_r, alp_f, alp_r = self._wheel_report
-        hf, hr = self._half_tracks
-        re_f, re_r = self._re_axle
-        w_f, w_r = self._w_axle
+        (x, y, yaw, vx, vy, r, w_f, w_r, _, ax_mean, time_s, fzf, fzr, kap_f, kap_r, alp_f,
+         alp_r) = self.flat_state[:P_DRIVE].tolist()
+        pt = self.tables
+        hf, hr = pt.half_track_front_m, pt.half_track_rear_m
+        re_f, re_r = pt.rolling_radius_front_m, pt.rolling_radius_rear_m
         # per-wheel speeds: the axle's plus the kinematic turn difference (±r·wv/2/Re)
         cd = math.cos(0.5 * (self._steer[0] + self._steer[1]))
         wheel_speed, load, slip, angle, steer = wheel_arrays([
@@ -426,13 +219,13 @@ class PointChassis(Chassis):
             self._steer[0], self._steer[1],
         ])
         return ChassisState(
-            x_m=self._x,
-            y_m=self._y,
-            yaw_rad=self._yaw,
+            x_m=x,
+            y_m=y,
+            yaw_rad=yaw,
             vx_m_s=vx,
             vy_m_s=vy,
             yaw_rate_rad_s=r,
-            ax_m_s2=self._ax_report,
+            ax_m_s2=ax_mean,
             speed_m_s=math.hypot(vx, vy),
             wheel_speed_rad_s=wheel_speed,
             wheel_load_N=load,
@@ -440,5 +233,5 @@ class PointChassis(Chassis):
             slip_angle_rad=angle,
             steer_angle_rad=steer,
             rack_m=self._rack,
-            time_s=self._time,
+            time_s=time_s,
         )

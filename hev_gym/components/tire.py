@@ -50,63 +50,42 @@ values at the same κ and α (``combined_forces``). κp and αp are tabulated ov
 once per design.
 
 Rolling resistance (9): Rx = ϕ·W, returned as a magnitude (it opposes rolling).
+
+Runtime: the formulas are written once, as compiled functions in ``hev_gym.kernels.tire``
+(which the chassis call in their step loops); :class:`Tire` builds their per-design
+tables and evaluates them over numpy arrays for plots, docs and tests.
 """
 
 from __future__ import annotations
 
 import functools
-import math
 from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike
 
 from hev_gym.checks import require_range
-
-LATERAL_1987 = (
-    -22.1,
-    1011.0,
-    1078.0,
-    1.82,
-    0.208,
-    0.000,
-    -0.354,
-    0.707,
-    0.028,
-    0.000,
-    14.8,
-    0.022,
-    0.000,
+from hev_gym.kernels import tire as kernel
+from hev_gym.kernels.tire import (
+    ALIGNING_1987,
+    LATERAL_1987,
+    LONGITUDINAL_1987,
+    SHAPE_ALIGNING,
+    SHAPE_LATERAL,
+    SHAPE_LONGITUDINAL,
 )
-"""a1..a13 of Bakker, Nyborg & Pacejka (1987) for Fy (N, kN, deg); shape factor 1.30."""
 
-ALIGNING_1987 = (
-    -2.72,
-    -2.28,
-    -1.86,
-    -2.73,
-    0.110,
-    -0.070,
-    0.643,
-    -4.04,
-    0.015,
-    -0.066,
-    0.945,
-    0.030,
-    0.070,
-)
-"""c1..c13 of Bakker, Nyborg & Pacejka (1987) for Mz (N·m, kN, deg); shape factor 2.40."""
-
-LONGITUDINAL_1987 = (-21.3, 1144.0, 49.6, 226.0, 0.069, -0.006, 0.056, 0.486)
-"""b1..b8 of Bakker, Nyborg & Pacejka (1987) for Fx (N, kN, %); shape factor 1.65."""
-
-SHAPE_LATERAL = 1.30
-SHAPE_ALIGNING = 2.40
-SHAPE_LONGITUDINAL = 1.65
-
-_MIN_LOAD_KN = 1e-6
-"""Coefficients are evaluated at >= 1 mN so that B = BCD/(C·D) never divides 0 by 0;
-the force is then scaled by Fz/Fz,eval, so it still goes to 0 with the load."""
+__all__ = [
+    "ALIGNING_1987",
+    "LATERAL_1987",
+    "LONGITUDINAL_1987",
+    "SHAPE_ALIGNING",
+    "SHAPE_LATERAL",
+    "SHAPE_LONGITUDINAL",
+    "Tire",
+    "TireDesign",
+    "coefficients_1987",
+]
 
 
 # --------------------------------------------------------------------------- design
@@ -177,40 +156,7 @@ def _build_tire(design: TireDesign) -> Tire:
     return Tire(design)
 
 
-# --------------------------------------------------------------------------- magic formula
-
-
-def _magic(x: np.ndarray, b: np.ndarray, c, d: np.ndarray, e: np.ndarray) -> np.ndarray:
-    """Return D·sin(C·arctan(B·x - E·(B·x - arctan(B·x)))), the 1987 form with φ expanded."""
-    bx = b * x
-    return d * np.sin(c * np.arctan(bx - e * (bx - np.arctan(bx))))
-
-
-def _peak_position(b: np.ndarray, c: float, e: np.ndarray) -> np.ndarray:
-    """Return the x > 0 at which the magic formula peaks, i.e. B·φ(x) = tan(π/(2C)).
-
-    B·φ(x) is strictly increasing for E < 1, so bisection converges; used only at
-    build time on the load grid.
-    """
-    target = math.tan(math.pi / (2.0 * c))
-
-    def bphi(x: ArrayLike):
-        bx = b * x
-        return bx - e * (bx - np.arctan(bx))
-
-    lo = np.zeros_like(b)
-    hi = np.ones_like(b)
-    for _ in range(60):  # grow the bracket until B·φ(hi) >= target
-        short = bphi(hi) < target
-        if not np.any(short):
-            break
-        hi = np.where(short, 2.0 * hi, hi)
-    for _ in range(60):
-        mid = 0.5 * (lo + hi)
-        below = bphi(mid) < target
-        lo = np.where(below, mid, lo)
-        hi = np.where(below, hi, mid)
-    return 0.5 * (lo + hi)
+# --------------------------------------------------------------------------- laws
 
 
 def coefficients_1987(
@@ -218,80 +164,41 @@ def coefficients_1987(
 ) -> dict[str, np.ndarray]:
     """Return the magic-formula factors B, C, D, E of Fx, Fy, Mz at loads ``fz_kN``.
 
-    The laws of Bakker, Nyborg & Pacejka (1987) at zero camber (module docstring), with
-    D scaled by µttg and B = BCD/(C·D) so that BCD does not depend on µttg. Keys
-    ``B_x``, ``C_x``, ... ``E_z`` for the ``curves`` asked for (x Fx, y Fy, z Mz); units
-    of the paper (kN, %, deg, N, N·m).
+    The laws of Bakker, Nyborg & Pacejka (1987) at zero camber (module docstring,
+    ``kernels.tire.load_factors``), with D scaled by µttg and B = BCD/(C·D) so that BCD
+    does not depend on µttg. Keys ``B_x``, ``C_x``, ... ``E_z`` for the ``curves`` asked
+    for (x Fx, y Fy, z Mz); units of the paper (kN, %, deg, N, N·m).
     """
-    f = np.maximum(np.asarray(fz_kN, dtype=float), _MIN_LOAD_KN)
-    b1, b2, b3, b4, b5, b6, b7, b8 = LONGITUDINAL_1987
-    a1, a2, a3, a4, a5, a6, a7, a8 = LATERAL_1987[:8]
-    c1, c2, c3, c4, c5, c6, c7, c8 = ALIGNING_1987[:8]
-    mu = road_friction
+    f = np.asarray(fz_kN, dtype=float)
+    flat = np.ascontiguousarray(f.ravel())
+    rows = np.empty((flat.size, 9))
+    kernel.factors_many(flat, float(road_friction), rows)
     out: dict[str, np.ndarray] = {}
-    if "x" in curves:
-        # Fx: D = b1 Fz² + b2 Fz, BCD = (b3 Fz² + b4 Fz) e^(-b5 Fz), E = b6 Fz² + b7 Fz + b8
-        lin = b1 * f + b2
-        out.update(
-            B_x=(b3 * f + b4) * np.exp(-b5 * f) / (SHAPE_LONGITUDINAL * mu * lin),
-            C_x=SHAPE_LONGITUDINAL,
-            D_x=mu * lin * f,
-            E_x=(b6 * f + b7) * f + b8,
-        )
-    if "y" in curves:
-        # Fy: D = a1 Fz² + a2 Fz, BCD = a3 sin(a4 atan(a5 Fz)), E = a6 Fz² + a7 Fz + a8
-        d = mu * (a1 * f + a2) * f
-        out.update(
-            B_y=a3 * np.sin(a4 * np.arctan(a5 * f)) / (SHAPE_LATERAL * d),
-            C_y=SHAPE_LATERAL,
-            D_y=d,
-            E_y=(a6 * f + a7) * f + a8,
-        )
-    if "z" in curves:
-        # Mz: D = c1 Fz² + c2 Fz, BCD = (c3 Fz² + c4 Fz) e^(-c5 Fz), E = c6 Fz² + c7 Fz + c8
-        lin = c1 * f + c2
-        out.update(
-            B_z=(c3 * f + c4) * np.exp(-c5 * f) / (SHAPE_ALIGNING * mu * lin),
-            C_z=SHAPE_ALIGNING,
-            D_z=mu * lin * f,
-            E_z=(c6 * f + c7) * f + c8,
-        )
+    for j, curve in enumerate("xyz"):
+        if curve in curves:
+            shape = (SHAPE_LONGITUDINAL, SHAPE_LATERAL, SHAPE_ALIGNING)[j]
+            b, d, e = (rows[:, 3 * j + k].reshape(f.shape) for k in range(3))
+            out.update({f"B_{curve}": b, f"C_{curve}": shape, f"D_{curve}": d, f"E_{curve}": e})
     return out
-
-
-_PEAK_TABLE_POINTS = 161
-"""Load grid of the peak-slip table (50 N steps up to 8 kN). Linear interpolation on it
-gives κp to 2e-5 and αp to 6e-4 (worst, near zero load) of their values; the
-normalisation only needs the peak positions approximately (pure slip is recovered
-exactly for any positive κp, αp)."""
-
-
-def _peak_slip_table(design: TireDesign) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Return (load grid [N], κp [-], αp [rad]): the slips at which Fx0 and Fy0 peak."""
-    grid_N = np.linspace(0.0, design.max_model_load_N, _PEAK_TABLE_POINTS)
-    co = coefficients_1987(grid_N / 1000.0, design.road_friction)
-    kappa_peak = _peak_position(co["B_x"], SHAPE_LONGITUDINAL, co["E_x"]) / 100.0
-    alpha_peak = np.radians(_peak_position(co["B_y"], SHAPE_LATERAL, co["E_y"]))
-    return grid_N, kappa_peak, alpha_peak
-
-
-_SHAPES5 = np.array(
-    [SHAPE_LONGITUDINAL, SHAPE_LATERAL, SHAPE_ALIGNING, SHAPE_LONGITUDINAL, SHAPE_LATERAL]
-)
-"""Shape factors of the stacked combined-slip evaluation: Fx, Fy, Mz at the combined
-slip, then Fx, Fy at the pure slips (for the cap)."""
 
 
 # --------------------------------------------------------------------------- runtime
 
 
+def _flat(*values: ArrayLike) -> tuple[tuple[int, ...], list[np.ndarray]]:
+    """Return (broadcast shape, contiguous flat float copies) of the arguments."""
+    arrays = np.broadcast_arrays(*(np.asarray(v, dtype=float) for v in values))
+    return arrays[0].shape, [np.ascontiguousarray(a.ravel()) for a in arrays]
+
+
 class Tire:
     """Runtime tyre: vertical force (18), pure and combined magic formula, ϕ (9).
 
-    Pure and vectorised: every method broadcasts over arrays of wheels (or of time
-    steps). Loads in N, slips as a ratio κ and an angle α in rad. The 1987 laws are
-    evaluated exactly at every call (``coefficients_1987``); only the peak slips of the
-    combined-slip normalisation come from a table built once per design.
+    Every method broadcasts over arrays of wheels (or of time steps) and evaluates the
+    compiled kernel (``hev_gym.kernels.tire``) element by element. Loads in N, slips as
+    a ratio κ and an angle α in rad. The 1987 laws are evaluated exactly at every call;
+    only the peak slips of the combined-slip normalisation come from a table built once
+    per design (``tables``, which the chassis read too).
     """
 
     def __init__(self, design: TireDesign) -> None:
@@ -299,8 +206,14 @@ class Tire:
         self.radius_m = design.radius_m
         self.inertia_kg_m2 = design.rim_tire_inertia_kg_m2
         self.mass_kg = design.mass_kg
-        self._fz_max_kN = design.max_model_load_N / 1000.0
-        self._peak_load_grid_N, self._peak_kappa, self._peak_alpha_rad = _peak_slip_table(design)
+        self.tables = kernel.tire_tables(design)
+        """The :class:`~hev_gym.kernels.tire.TireTables` of this design."""
+
+    def _curve(self, which: int, x: ArrayLike, fz_N: ArrayLike, y: ArrayLike = 0.0):
+        shape, (xs, ys, fz) = _flat(x, y, fz_N)
+        out = np.empty(xs.size)
+        kernel.curve_many(self.tables, which, xs, ys, fz, out)
+        return out.reshape(shape)[()]
 
     # ----------------------------------------------------------------- vertical (18)
 
@@ -308,43 +221,17 @@ class Tire:
         self, penetration_m: ArrayLike, penetration_rate_m_s: ArrayLike
     ) -> np.ndarray:
         """Return Fvert = Kw,rad·pw + ϱw,rad·ṗw [N] (18), >= 0 and 0 when pw <= 0."""
-        p = np.asarray(penetration_m, dtype=float)
-        pdot = np.asarray(penetration_rate_m_s, dtype=float)
-        d = self.design
-        f = d.radial_stiffness_N_m * p + d.radial_damping_N_s_m * pdot  # (18)
-        return np.where(p > 0.0, np.maximum(f, 0.0), 0.0)
+        return self._curve(7, penetration_m, 0.0, penetration_rate_m_s)
 
     def effective_radius_m(self, penetration_m: ArrayLike) -> np.ndarray:
         """Return Re = Rw - pw [m] (§5.2), pw clipped at >= 0."""
         return self.radius_m - np.maximum(np.asarray(penetration_m, dtype=float), 0.0)
 
-    # ----------------------------------------------------------------- load
-
-    def _load(self, fz_N) -> tuple[np.ndarray, np.ndarray]:
-        """Return (Fz,eval [kN], output scale) of the load clamp (module notes).
-
-        Fz,eval = clip(Fz, 1 mN, Fz,max); scale = max(Fz, 0)/Fz,eval: 0 off the ground,
-        1 in the model's range, Fz/Fz,max above it (and Fz/1 mN below 1 mN, so the force
-        still vanishes linearly with the load).
-        """
-        fz_kN = np.asarray(fz_N, dtype=float) * 1e-3
-        f_eval = np.minimum(np.maximum(fz_kN, _MIN_LOAD_KN), self._fz_max_kN)
-        return f_eval, np.maximum(fz_kN, 0.0) / f_eval
-
-    def _coefficients(
-        self, fz_N, curves: str
-    ) -> tuple[dict[str, np.ndarray], np.ndarray, np.ndarray]:
-        """Return (1987 factors of ``curves`` at the clamped load, scale, Fz,eval [kN])."""
-        f, scale = self._load(fz_N)
-        return coefficients_1987(f, self.design.road_friction, curves), scale, f
-
     # ----------------------------------------------------------------- pure slip
 
     def pure_longitudinal_N(self, kappa: ArrayLike, fz_N: ArrayLike) -> np.ndarray:
         """Return the pure-slip longitudinal force Fx0(κ, Fz) [N]; κ is the slip ratio."""
-        co, scale, _ = self._coefficients(fz_N, "x")
-        x = 100.0 * np.asarray(kappa, dtype=float)  # slip in % as in the 1987 paper
-        return scale * _magic(x, co["B_x"], co["C_x"], co["D_x"], co["E_x"])
+        return self._curve(0, kappa, fz_N)
 
     def pure_lateral_N(
         self, alpha_rad: ArrayLike, fz_N: ArrayLike, camber_rad: ArrayLike = 0.0
@@ -354,38 +241,23 @@ class Tire:
         Camber γ > 0 gives a positive camber thrust Sv = (a10·Fz² + a11·Fz)·γ, shifts the
         curve by Sh = a9·γ and lowers B by the factor (1 - a12·|γ|).
         """
-        co, scale, f = self._coefficients(fz_N, "y")
-        x = np.degrees(np.asarray(alpha_rad, dtype=float))  # slip angle in deg
-        gamma_deg = np.degrees(np.asarray(camber_rad, dtype=float))
-        if not np.any(gamma_deg):
-            return scale * _magic(x, co["B_y"], co["C_y"], co["D_y"], co["E_y"])
-        a9, a10, a11, a12 = LATERAL_1987[8:12]
-        b = co["B_y"] * (1.0 - a12 * np.abs(gamma_deg))  # ΔB = -a12·|γ|·B
-        sv = self.design.road_friction * (a10 * f + a11) * f * gamma_deg  # Sv
-        x = x + a9 * gamma_deg  # Sh
-        return scale * (_magic(x, b, co["C_y"], co["D_y"], co["E_y"]) + sv)
+        return self._curve(1, alpha_rad, fz_N, camber_rad)
 
     def aligning_torque_Nm(self, alpha_rad: ArrayLike, fz_N: ArrayLike) -> np.ndarray:
         """Return the pure-slip aligning torque Mz0(α, Fz) [N·m], < 0 for α > 0."""
-        co, scale, _ = self._coefficients(fz_N, "z")
-        x = np.degrees(np.asarray(alpha_rad, dtype=float))
-        return scale * _magic(x, co["B_z"], co["C_z"], co["D_z"], co["E_z"])
+        return self._curve(2, alpha_rad, fz_N)
 
     def max_longitudinal_N(self, fz_N: ArrayLike) -> np.ndarray:
         """Return Flong,MAX = µttg·Dx(Fz) [N], the peak of |Fx0| over κ (for (12))."""
-        co, scale, _ = self._coefficients(fz_N, "x")
-        return scale * co["D_x"]
+        return self._curve(3, 0.0, fz_N)
 
     def max_lateral_N(self, fz_N: ArrayLike) -> np.ndarray:
         """Return µttg·Dy(Fz) [N], the peak of |Fy0| over α at zero camber."""
-        co, scale, _ = self._coefficients(fz_N, "y")
-        return scale * co["D_y"]
+        return self._curve(4, 0.0, fz_N)
 
     def peak_slips(self, fz_N: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
         """Return (κp, αp [rad]): slips at which the pure Fx0 and Fy0 peak at this load."""
-        f = np.asarray(fz_N, dtype=float)
-        grid = self._peak_load_grid_N
-        return np.interp(f, grid, self._peak_kappa), np.interp(f, grid, self._peak_alpha_rad)
+        return self._curve(5, 0.0, fz_N), self._curve(6, 0.0, fz_N)
 
     # ----------------------------------------------------------------- combined slip
 
@@ -399,34 +271,15 @@ class Tire:
         the same κ or α: the fit's curves are not exactly star-shaped at high load
         (strongly negative E of Fy above ~6 kN), so |Fx|, |Fy| are capped at |Fx0(κ)|,
         |Fy0(α)| (a combined slip never yields more force in one direction than pure
-        slip; without the cap the excess is < 2e-4 of the force). The five curves
-        (three combined, two pure for the cap) are one stacked evaluation.
+        slip; without the cap the excess is < 2e-4 of the force).
         """
-        k = np.asarray(kappa, dtype=float)
-        a = np.asarray(alpha_rad, dtype=float)
-        fz = np.asarray(fz_N, dtype=float)
-        if not k.shape == a.shape == fz.shape:
-            k, a, fz = np.broadcast_arrays(k, a, fz)
-        co, scale, _ = self._coefficients(fz, "xyz")
-        kp, ap = self.peak_slips(fz)
-        sx = k / kp
-        sy = a / ap
-        s = np.maximum(np.hypot(sx, sy), 1e-12)
-        alpha_s_deg = np.degrees(s * ap)
-        x = np.stack([100.0 * s * kp, alpha_s_deg, alpha_s_deg, 100.0 * k, np.degrees(a)], axis=-1)
-        bx, by, dx, dy, ex, ey = co["B_x"], co["B_y"], co["D_x"], co["D_y"], co["E_x"], co["E_y"]
-        b = np.stack([bx, by, co["B_z"], bx, by], axis=-1)
-        d = np.stack([dx, dy, co["D_z"], dx, dy], axis=-1)
-        e = np.stack([ex, ey, co["E_z"], ex, ey], axis=-1)
-        y = _magic(x, b, _SHAPES5, d, e) * scale[..., None]
-        wx = sx / s
-        wy = sy / s
-        fx = np.copysign(np.minimum(np.abs(wx * y[..., 0]), np.abs(y[..., 3])), k)
-        fy = np.copysign(np.minimum(np.abs(wy * y[..., 1]), np.abs(y[..., 4])), a)
-        return fx, fy, wy * y[..., 2]
+        shape, (k, a, fz) = _flat(kappa, alpha_rad, fz_N)
+        fx, fy, mz = np.empty(k.size), np.empty(k.size), np.empty(k.size)
+        kernel.combined_many(self.tables, k, a, fz, fx, fy, mz)
+        return fx.reshape(shape)[()], fy.reshape(shape)[()], mz.reshape(shape)[()]
 
     # ----------------------------------------------------------------- resistance (9)
 
     def rolling_resistance_N(self, fz_N: ArrayLike) -> np.ndarray:
-        """Return the rolling resistance Rx = ϕ·W [N] (9), a magnitude (opposes rolling)."""
-        return self.design.rolling_resistance * np.maximum(np.asarray(fz_N, dtype=float), 0.0)
+        """Return the rolling resistance Rx = ϕ·W [N] (9), a magnitude (it opposes rolling)."""
+        return self._curve(8, 0.0, fz_N)

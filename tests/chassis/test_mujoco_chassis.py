@@ -12,6 +12,7 @@ import pytest
 from hev_gym.chassis import ChassisOptions, ChassisSetup, WheelCommand, make_chassis
 from hev_gym.chassis.mujoco_chassis import MujocoChassis
 from hev_gym.constants import GRAVITY_M_S2
+from hev_gym.kernels import chassis as kc
 
 
 @pytest.fixture
@@ -90,10 +91,12 @@ def _perturbed(mj, seed):
 
 @pytest.mark.parametrize("seed", [0, 1, 2])
 def test_wheel_kinematics_match_mujoco(mj, seed):
-    """The hand-written wheel-centre kinematics equal MuJoCo's xpos and body velocity."""
+    """The kernel's wheel-centre kinematics equal MuJoCo's xpos and body velocity."""
     _perturbed(mj, seed)
     d = mj.data
-    heights, vlong, vlat, vz, hx, hy = mj._kinematics(d.qpos.tolist(), d.qvel.tolist())
+    rot = kc.body_rotation(d.qpos, d.qvel)
+    heights, vlong, vlat, vz, hx, hy = zip(
+        *(kc.wheel_kinematics(mj.tables, d.qpos, d.qvel, rot, i) for i in range(4)), strict=True)
     vel = np.zeros(6)
     for i, body in enumerate(mj._wheel_body):
         assert heights[i] == pytest.approx(d.xpos[body][2], abs=1e-12)
@@ -107,15 +110,15 @@ def test_wheel_kinematics_match_mujoco(mj, seed):
         assert math.atan2(x_axis[1], x_axis[0]) == pytest.approx(math.atan2(hy[i], hx[i]), abs=1e-9)
 
 
-def test_inline_step_forces_equal_reference_kinematics(mj):
-    """The loads and slips the step loop uses equal those of ``_kinematics`` + (18)."""
+def test_step_forces_equal_reference_kinematics(mj):
+    """The loads and slips the step loop uses equal those measured on the state (18)."""
     _perturbed(mj, 5)
     mj._measure()
-    ref = [list(v) for v in mj._wheel_out]
-    mj._state = mj._make_state(0.0)
-    mj.step(WheelCommand.coast(), mj.physics_dt_s)
-    for a, b in zip(ref, mj._wheel_out, strict=True):
-        np.testing.assert_allclose(a, b, rtol=1e-12, atol=1e-12)
+    ref = mj._make_state(0.0)
+    mj._state = ref
+    s = mj.step(WheelCommand.coast(), mj.physics_dt_s)
+    for name in ("wheel_load_N", "slip_ratio", "slip_angle_rad"):
+        np.testing.assert_allclose(getattr(s, name), getattr(ref, name), rtol=1e-12, atol=1e-12)
 
 
 def test_random_command_soak_20k_steps(vehicle, setup):

@@ -1,4 +1,4 @@
-"""The point chassis: (4)(5) loads, the inline tyre, energy closure (SPEC §2.9)."""
+"""The point chassis: (4)(5) loads, the tyre kernel in the step, energy closure (SPEC §2.9)."""
 
 from __future__ import annotations
 
@@ -7,6 +7,7 @@ import pytest
 
 from hev_gym.chassis import WheelCommand, make_chassis
 from hev_gym.constants import GRAVITY_M_S2
+from hev_gym.kernels import chassis as kc
 
 
 @pytest.fixture
@@ -28,7 +29,7 @@ def test_loads_follow_4_5_with_aero(pt, setup):
     cmd = WheelCommand([0, 0, 900, 900], np.zeros(4), 0.0)
     pt.step(cmd, pt.physics_dt_s * 40)
     # the loads of a physics step use the speed and the ax of the step before
-    vx, ax = pt.state.vx_m_s, pt._ax
+    vx, ax = pt.state.vx_m_s, pt.flat_state[kc.P_AX]
     assert ax > 1.0
     s = pt.step(cmd, pt.physics_dt_s)
     m, g, h, L = setup.total_mass_kg, GRAVITY_M_S2, setup.cg_height_m, setup.wheelbase_m
@@ -44,14 +45,16 @@ def test_loads_follow_4_5_with_aero(pt, setup):
     assert lift < 0.0 and s.wheel_load_N[2] > s.wheel_load_N[0]
 
 
-def test_inline_tyre_equals_combined_forces(pt, setup, vehicle):
+def test_step_tyre_equals_combined_forces(pt, setup, vehicle):
     """One physics step from a sliding, yawing state: the lateral acceleration and the
     yaw acceleration equal those of Tire.combined_forces at the reported slips."""
     tire = vehicle.tire
     pt.reset(speed_m_s=15.0)
-    pt._vy, pt._r = 0.8, 0.25
-    pt._w_axle = (pt._w_axle[0] * 1.02, pt._w_axle[1] * 0.97)
-    vx, vy, r = pt._vx, pt._vy, pt._r
+    st = pt.flat_state
+    st[kc.P_VY], st[kc.P_R] = 0.8, 0.25
+    st[kc.P_WF] *= 1.02
+    st[kc.P_WR] *= 0.97
+    vx, vy, r = st[kc.P_VX], st[kc.P_VY], st[kc.P_R]
     dt = pt.physics_dt_s
     s = pt.step(WheelCommand.coast(), dt)
     fy = []

@@ -10,12 +10,18 @@ import pytest
 from hev_gym.components.tire import (
     LATERAL_1987,
     TireDesign,
-    _magic,
     coefficients_1987,
 )
 
 TY = TireDesign().build()
 DEG = math.pi / 180.0
+
+
+def _magic(x, b, c, d, e):
+    """The 1987 form D·sin(C·arctan(B·x − E·(B·x − arctan(B·x)))), written out as the
+    test's own oracle (the runtime evaluates ``hev_gym.kernels.tire.magic``)."""
+    bx = b * x
+    return d * np.sin(c * np.arctan(bx - e * (bx - np.arctan(bx))))
 
 BAD_VALUES = [
     ("radius_m", 0.05),
