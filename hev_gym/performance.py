@@ -5,8 +5,8 @@ Returns, for a built vehicle, the "pure performances" table of the thesis: top s
 
 Road and car (Part II §2.1): a straight, flat road (α = 0), the car a rigid body with the
 driveline inertia folded into the effective mass. Every test runs forward in time from
-SOC = ``battery.soc_init`` with the powertrain of :mod:`hev_gym.powertrain` (its scalar
-twin :mod:`hev_gym.powertrain_fast`, equal to ``solve`` to round-off, for speed):
+SOC = ``battery.soc_init`` with the powertrain kernel (:mod:`hev_gym.kernels.powertrain`,
+one state per call):
 
 * longitudinal dynamics (1) with the effective mass (90), me·dv/dt = Fw − Rx,f − Rx,r − Daero,
   Fw = C_axle/Re the powertrain's axle torque at the wheel radius; rolling resistance (9)
@@ -80,8 +80,9 @@ from numpy.typing import ArrayLike
 
 from hev_gym.checks import require_range
 from hev_gym.constants import GRAVITY_M_S2
-from hev_gym.powertrain import CLUTCH_EFFICIENCY, Powertrain, path_limits
-from hev_gym.powertrain_fast import fast_powertrain
+from hev_gym.kernels import powertrain as pk
+from hev_gym.kernels.tables import powertrain_tables
+from hev_gym.powertrain import CLUTCH_EFFICIENCY, FlowRow, Powertrain, path_limits
 from hev_gym.vehicle import Vehicle, VehicleDesign, load_vehicle
 
 KMH = 1.0 / 3.6
@@ -265,7 +266,7 @@ class _Car:
             self.gearbox.effective_mass_factor_at_ratio(self.diff_ratio, 1.0)
         )
         self.motor_max_shaft_rad_s = float(vehicle.motor.max_speed_rad_s)
-        self.fast = fast_powertrain(vehicle)
+        self.tables = powertrain_tables(vehicle)
         self.brakes = vehicle.brakes
 
     # ----------------------------------------------------------------- (4)(5), (9), (96)
@@ -314,16 +315,11 @@ class _Car:
         return float(f) * self.mass_kg
 
     def _solve(self, gear: int, w: float, k: float, kb: float, u: float, soc: float, dt_s: float):
-        """Return the powertrain flows of one step (``powertrain.solve``'s scalar twin)."""
-        return self.fast.solve(
-            gear=gear,
-            wheel_speed_rad_s=w,
-            throttle_pedal=k,
-            brake_pedal=kb,
-            split=u,
-            soc=soc,
-            dt_s=dt_s,
-        )
+        """Return the powertrain flows of one step (the kernel's :func:`~hev_gym.kernels.powertrain.solve`)."""
+        row = np.empty(pk.N_FLOWS)
+        pk.solve(self.tables, int(gear), float(w), float(k), float(kb), float(u), float(soc),
+                 float(dt_s), row)
+        return FlowRow(row, self.tables.diff_ratio)
 
     # ----------------------------------------------------------------- traction
 

@@ -9,34 +9,48 @@ every loss on the way, so that per step (and so per episode)
 
 holds to float precision. P_ec = −Ebat·dSOC/dt is the electrochemical power of (19).
 
-Path torques: thermal (7) Ct = ηdiff·idiff·ηclutch·ηgb·ig·ηclutch·Cice, electric (8)
-Ce = ηdiff·idiff·Cetm; the differential efficiency acts on the net shaft torque
-(93)(94), so an engine charging the battery through the motor does not pay the
-differential twice. Braking: (25)–(29) with regeneration first on the rear axle.
-
-:func:`solve` is pure and vectorised: every argument may be an array (a grid of
-candidate splits for A-ECMS, or a batch of vehicles' states); :class:`Powertrain`
-adds the state (SOC, fuel, gear and its shift timer, A-ECMS equivalence factor).
+The physics is the compiled kernel :mod:`hev_gym.kernels.powertrain` (equations cited
+there); this module is its numpy front end: :func:`solve`, :func:`path_limits` and
+:func:`aecms_split` take arrays that broadcast (a grid of candidate splits, a batch of
+states) and return :class:`Flows`; :class:`Powertrain` adds the state of one car (SOC,
+fuel, gear and its shift timer, A-ECMS equivalence factor, the audit's energies).
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import ArrayLike
 
 from hev_gym.constants import GASOLINE_LHV_J_KG
-from hev_gym.psd import adapt_equivalence_factor, equivalent_fuel_rate_kg_s, saturate_split
+from hev_gym.kernels import powertrain as pk
+from hev_gym.kernels.tables import CLUTCH_EFFICIENCY, powertrain_tables
+from hev_gym.psd import saturate_split
 from hev_gym.vehicle import Vehicle
 
-CLUTCH_EFFICIENCY = 0.95
-"""ηclutch of (7): each of the two clutches on the thermal path (§3.1)."""
+__all__ = [
+    "CLUTCH_EFFICIENCY",
+    "LOSS_NAMES",
+    "FlowRow",
+    "Flows",
+    "Powertrain",
+    "PowertrainState",
+    "aecms_split",
+    "path_limits",
+    "solve",
+    "traction_split",
+]
 
 LOSS_NAMES = (
     "ice", "clutches", "gearbox", "differential", "etm", "vsi", "dcdc", "battery",
 )
 """Named losses of the energy audit, in the order power meets them."""
+
+_FLOW_INDEX = {name: i for i, name in enumerate(pk.FLOW_FIELDS)}
+_PARALLEL_FROM = 4096
+"""Inputs of at least this many states are solved on every core."""
 
 
 @dataclass(frozen=True)
@@ -44,7 +58,8 @@ class Flows:
     """Everything one powertrain step computes (arrays broadcast over the inputs).
 
     Torques in N·m, speeds in rad/s, powers in W; ``axle_torque_Nm`` is the powertrain
-    torque on the driven axle (both wheels together), positive driving.
+    torque on the driven axle (both wheels together), positive driving; ``throttle`` is
+    the engine throttle kt.
     """
 
     gear: np.ndarray
@@ -78,6 +93,38 @@ class Flows:
 
     _diff_ratio: float = 1.0
 
+    @classmethod
+    def from_rows(cls, rows: np.ndarray, shape: tuple[int, ...], diff_ratio: float) -> Flows:
+        """Return the flows of kernel rows (``kernels.powertrain.FLOW_FIELDS``) in ``shape``."""
+        def col(name: str) -> np.ndarray:
+            return rows[:, _FLOW_INDEX[name]].reshape(shape)
+
+        kw = {name: col(name) for name in pk.FLOW_FIELDS[:pk.F_LOSS_ICE]}
+        kw["gear"] = kw["gear"].astype(np.int64)
+        kw["engine_on"] = kw["engine_on"] > 0.0
+        losses = {k: col(f"loss_{k}_W") for k in LOSS_NAMES}
+        return cls(**kw, losses_W=losses, _diff_ratio=diff_ratio)
+
+
+def _flat_inputs(names: tuple[str, ...], values: tuple) -> tuple[tuple[int, ...], list[np.ndarray]]:
+    """Return (the broadcast shape, contiguous 1-D float64 copies) of the inputs, checked."""
+    arrays = np.broadcast_arrays(*(np.asarray(v, dtype=np.float64) for v in values))
+    shape = arrays[0].shape
+    flat = [np.ascontiguousarray(a.reshape(-1)) for a in arrays]
+    for name, a in zip(names, flat, strict=True):
+        if not np.all(np.isfinite(a)):
+            bad = a[~np.isfinite(a)][0]
+            raise ValueError(f"powertrain: {name}={float(bad)!r} must be finite")
+    return shape, flat
+
+
+def _gears(gear: np.ndarray) -> np.ndarray:
+    """Return whole-number gears as int64 (``ValueError`` for a fractional one)."""
+    g = np.rint(gear)
+    if not np.array_equal(g, gear):
+        raise ValueError(f"gear={float(gear[g != gear][0])!r} must be a whole number 1..6")
+    return g.astype(np.int64)
+
 
 def path_limits(
     vehicle: Vehicle,
@@ -86,46 +133,16 @@ def path_limits(
     soc: ArrayLike,
     dt_s: float,
 ) -> tuple[np.ndarray, ...]:
-    """Return (Ct,Max, Ce,Max, Ce,Min) at the axle [N·m] and the engine/shaft speeds.
-
-    Ct,Max by (7) with the full-load curve; zero when the engine speed ig·ωsh is below
-    idle or above its maximum (the clutch would have to slip; the thesis is silent —
-    the motor launches the car). Ce,Max / Ce,Min by (8) from the motor envelope, cut by
-    the battery current limits (67) and the SOC window through the DC/DC efficiencies.
-    """
-    d = vehicle.design
-    i_diff = d.differential.ratio
-    eta_diff = d.differential.efficiency
-    ratios = np.asarray(d.gearbox.ratios)
-    gear = np.asarray(gear)
-    ig = ratios[np.clip(gear, 1, 6) - 1]
-    w_sh = i_diff * np.asarray(wheel_speed_rad_s, dtype=float)  # (93)
-    w_sh = np.maximum(w_sh, 0.0)
-    w_t = ig * w_sh  # (87)
-    eng = vehicle.engine
-    available = (w_t >= eng.idle_speed_rad_s) & (w_t <= eng.max_speed_rad_s)
-    eta_gb = vehicle.gearbox.efficiency(w_t, 1.0)
-    c_ice_max = eng.max_torque_Nm(w_t)
-    ct_max = np.where(
-        available,
-        eta_diff * i_diff * CLUTCH_EFFICIENCY**2 * eta_gb * ig * np.maximum(c_ice_max, 0.0),  # (7)
-        0.0,
-    )
-    motor = vehicle.motor
-    bat = vehicle.battery
-    pe = vehicle.power_electronics
-    i_dis, i_chg = bat.current_limits_A(soc, dt_s)
-    # terminal power at the current limits; P = U(I)·I peaks at E/(2R), beyond which the
-    # small root of current_for_power stays below the limit anyway
-    p_bat_max = np.minimum(i_dis * bat.terminal_voltage_V(soc, i_dis), bat.max_discharge_power_W(soc))
-    p_bat_min = -np.minimum(i_chg * bat.terminal_voltage_V(soc, -i_chg), bat.max_charge_power_W(soc))
-    p_bus_max = p_bat_max * pe.design.boost_efficiency
-    p_bus_min = p_bat_min / pe.design.buck_efficiency
-    t_gen_max, t_mot_max = motor.torque_limits_Nm(w_sh, p_bus_min, p_bus_max)
-    # (8) for traction; a negative motor torque is power flowing wheel -> motor
-    ce_max = np.where(t_mot_max >= 0, eta_diff * i_diff * t_mot_max, i_diff * t_mot_max / eta_diff)
-    ce_min = np.where(t_gen_max >= 0, eta_diff * i_diff * t_gen_max, i_diff * t_gen_max / eta_diff)
-    return ct_max, ce_max, ce_min, w_sh, w_t, ig, available
+    """Return (Ct,Max, Ce,Max, Ce,Min) at the axle [N·m], ωsh, ωt [rad/s], ig and whether
+    the engine can run (:func:`hev_gym.kernels.powertrain.path_limits`), broadcast."""
+    _check_dt(dt_s)
+    shape, (g, w, soc_) = _flat_inputs(("gear", "wheel_speed_rad_s", "soc"),
+                                       (gear, wheel_speed_rad_s, soc))
+    out = np.empty((g.size, len(pk.LIMIT_FIELDS)))
+    pk.path_limits_many(powertrain_tables(vehicle), _gears(g), w, soc_, float(dt_s), out)
+    cols = [out[:, j].reshape(shape) for j in range(out.shape[1])]
+    cols[6] = cols[6] > 0.0
+    return tuple(cols)
 
 
 def traction_split(
@@ -133,12 +150,9 @@ def traction_split(
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Return (Cw, Ce, Ct) [N·m at the wheels]: the driver's demand Cw = k·(Ce,Max + Ct,Max)
     and its electric and thermal shares, split by u and saturated per Fig. 18 / (23),
-    before any braking.
-
-    In traction (8) Ce = ηdiff·idiff·Cetm holds for both signs (the charging power of u < 0
-    never crosses the differential), so the electric limits are taken in that convention.
-    ``limits`` is the :func:`path_limits` tuple; ``throttle_pedal`` and ``split`` are
-    already clipped.
+    before any braking (the traction convention of (8); see
+    :func:`hev_gym.kernels.powertrain.traction_limits`). ``limits`` is the
+    :func:`path_limits` tuple; ``throttle_pedal`` and ``split`` are already clipped.
     """
     ct_max, ce_max, ce_min = limits[0], limits[1], limits[2]
     e_max = np.where(ce_max >= 0, ce_max, ce_max * eta_diff**2)
@@ -165,117 +179,27 @@ def solve(
     Args:
         vehicle: the built vehicle.
         gear: engaged gear 1..6.
-        wheel_speed_rad_s: mean speed of the driven wheels ω_w ≥ 0.
+        wheel_speed_rad_s: mean speed of the driven wheels ω_w (negative reads as 0).
         throttle_pedal: driver throttle k ∈ [0, 1] (Fig. 18: Cw = k·(Ce,Max + Ct,Max)).
         brake_pedal: driver brake load kb ∈ [0, 1] (25); when > 0 the throttle is ignored.
         split: u ∈ [-1, 1] of (23).
         soc: battery state of charge.
-        dt_s: step length (for the SOC-window current limits).
-        limits: optional precomputed :func:`path_limits` result for these inputs.
+        dt_s: step length (for the SOC-window current limits) > 0.
+        limits: accepted for compatibility; the kernel computes the path limits itself.
+
+    Raises:
+        ValueError: a non-finite input, a fractional gear or ``dt_s <= 0``.
     """
-    d = vehicle.design
-    i_diff = d.differential.ratio
-    eta_diff = d.differential.efficiency
-    if limits is None:
-        limits = path_limits(vehicle, gear, wheel_speed_rad_s, soc, dt_s)
-    ct_max, ce_max, ce_min, w_sh, w_t, ig, available = limits
-    w_w = np.maximum(np.asarray(wheel_speed_rad_s, dtype=float), 0.0)
-    kb = np.clip(np.asarray(brake_pedal, dtype=float), 0.0, 1.0)
-    braking = kb > 0.0
-    k = np.where(braking, 0.0, np.clip(np.asarray(throttle_pedal, dtype=float), 0.0, 1.0))
-    u = np.clip(np.asarray(split, dtype=float), -1.0, 1.0)
-
-    # -- traction: demand and split (Fig. 18, (23)) ----------------------------------
-    cw, ce, ct = traction_split(eta_diff, k, u, limits)
-
-    # -- braking: (25)-(29), regeneration first on the rear axle ---------------------
-    front_pw, rear_axle = vehicle.brakes.torques_Nm(kb)
-    regen_cap = np.maximum(-ce_min, 0.0)
-    regen, rear_pw = vehicle.brakes.blend_regen(rear_axle, regen_cap)
-    # the motor never runs above what the battery can feed, even when braking lightly
-    ce = np.where(braking, np.minimum(-regen, ce_max), ce)
-    ct = np.where(braking, 0.0, ct)
-    front_pw = np.where(braking, front_pw, 0.0)
-    rear_pw = np.where(braking, rear_pw, 0.0)
-    regen = np.where(braking, regen, 0.0)
-
-    # -- engine: on when the thermal path carries torque ------------------------------
-    engine_on = (ct > 1e-9) & available
-    eta_gb = vehicle.gearbox.efficiency(w_t, 1.0)
-    thermal_gain = eta_diff * i_diff * CLUTCH_EFFICIENCY**2 * eta_gb * ig
-    c_ice_req = np.where(engine_on, ct / np.where(engine_on, thermal_gain, 1.0), 0.0)
-    eng = vehicle.engine
-    kt = np.where(engine_on, eng.throttle_for_torque(c_ice_req, w_t), 0.0)
-    c_ice = np.where(engine_on, eng.torque_Nm(kt, w_t), 0.0)
-    c_ice = np.where(engine_on, np.maximum(c_ice, 0.0), 0.0)
-    fuel = np.where(engine_on, eng.fuel_rate_kg_s(kt, w_t), 0.0)
-    fuel = np.maximum(fuel, 0.0)
-    p_ice = c_ice * w_t
-    p_into_gb = CLUTCH_EFFICIENCY * p_ice
-    p_shaft_thermal = eta_gb * p_into_gb
-    p_after_c2 = CLUTCH_EFFICIENCY * p_shaft_thermal
-    c_sh = np.where(w_sh > 0, p_after_c2 / np.where(w_sh > 0, w_sh, 1.0), 0.0)
-
-    # -- motor torque from the electric path share ----------------------------------
-    # traction (8): Ce = ηdiff·idiff·Cetm; braking: the wheels drive the motor
-    c_etm = np.where(braking, ce * eta_diff / i_diff, ce / (eta_diff * i_diff))
-    c_hev = c_sh + c_etm  # (94)
-    c_axle = vehicle.differential.axle_torque_Nm(c_hev)  # (93)
-    ke = np.where(c_etm >= 0, c_etm / np.maximum(vehicle.motor.max_torque_Nm_at(w_sh), 1e-9),
-                  c_etm / np.maximum(vehicle.motor.max_generating_torque_Nm_at(w_sh), 1e-9))
-
-    # -- electric chain: motor + VSI -> DC/DC -> battery --------------------------------
-    motor = vehicle.motor
-    p_bus = motor.bus_power_W(c_etm, w_sh)
-    l_etm = motor.losses_W(c_etm, w_sh)
-    l_vsi = motor.vsi_loss_W(c_etm, w_sh)
-    pe = vehicle.power_electronics
-    p_bat = pe.battery_power_W(p_bus)
-    l_dcdc = pe.converter_loss_W(p_bus)
-    bat = vehicle.battery
-    i_bat = bat.current_for_power(p_bat, soc)
-    i_bat = np.nan_to_num(i_bat, nan=0.0)
-    p_ec = bat.electrochemical_power_W(i_bat)
-    l_bat = bat.loss_W(soc, i_bat)
-    soc_next = bat.next_soc(soc, i_bat, dt_s)
-
-    losses = {
-        "ice": GASOLINE_LHV_J_KG * fuel - p_ice,
-        "clutches": p_ice - p_into_gb + p_shaft_thermal - p_after_c2,
-        "gearbox": p_into_gb - p_shaft_thermal,
-        "differential": c_hev * w_sh - c_axle * w_w,
-        "etm": l_etm,
-        "vsi": l_vsi,
-        "dcdc": l_dcdc,
-        "battery": l_bat,
-    }
-    flows = Flows(
-        gear=np.asarray(gear),
-        shaft_speed_rad_s=w_sh,
-        engine_speed_rad_s=w_t,
-        engine_on=engine_on,
-        throttle=kt,
-        motor_load=ke,
-        engine_torque_Nm=c_ice,
-        motor_torque_Nm=c_etm,
-        axle_torque_Nm=c_axle,
-        demand_Nm=cw,
-        thermal_max_Nm=ct_max,
-        electric_max_Nm=ce_max,
-        electric_min_Nm=ce_min,
-        front_brake_per_wheel_Nm=front_pw,
-        rear_brake_per_wheel_Nm=rear_pw,
-        regen_axle_Nm=regen,
-        fuel_rate_kg_s=fuel,
-        bus_power_W=p_bus,
-        battery_power_W=p_bat,
-        battery_current_A=i_bat,
-        electrochemical_power_W=p_ec,
-        soc_next=soc_next,
-        losses_W=losses,
-        _diff_ratio=i_diff,
+    del limits
+    _check_dt(dt_s)
+    names = ("gear", "wheel_speed_rad_s", "throttle_pedal", "brake_pedal", "split", "soc")
+    shape, (g, w, k, kb, u, soc_) = _flat_inputs(
+        names, (gear, wheel_speed_rad_s, throttle_pedal, brake_pedal, split, soc)
     )
-    return flows
+    out = np.empty((g.size, pk.N_FLOWS))
+    kernel = pk.solve_many_parallel if g.size >= _PARALLEL_FROM else pk.solve_many
+    kernel(powertrain_tables(vehicle), _gears(g), w, k, kb, u, soc_, float(dt_s), out)
+    return Flows.from_rows(out, shape, float(vehicle.design.differential.ratio))
 
 
 def aecms_split(
@@ -291,30 +215,35 @@ def aecms_split(
 ) -> float:
     """Return u* minimising the equivalent fuel rate J of (22) over a grid of splits.
 
-    Every candidate runs through the same :func:`solve` as the step itself (vectorised
-    over the grid), so the choice accounts for every efficiency and limit. Ties (e.g.
-    zero demand) resolve to the split closest to pure electric.
+    Every candidate runs through the same kernel step as the step itself, so the choice
+    accounts for every efficiency and limit. Ties (e.g. zero demand) resolve to the
+    split closest to pure electric.
+
+    Raises:
+        ValueError: a non-finite input, ``dt_s <= 0`` or an empty or non-finite grid.
     """
-    grid = vehicle.design.psd.split_grid() if split_grid is None else np.asarray(split_grid)
-    limits = path_limits(vehicle, gear, wheel_speed_rad_s, soc, dt_s)
-    f = solve(
-        vehicle,
-        gear=gear,
-        wheel_speed_rad_s=wheel_speed_rad_s,
-        throttle_pedal=throttle_pedal,
-        brake_pedal=0.0,
-        split=grid,
-        soc=soc,
-        dt_s=dt_s,
-        limits=limits,
-    )
-    j = equivalent_fuel_rate_kg_s(f.fuel_rate_kg_s, f.electrochemical_power_W, s, GASOLINE_LHV_J_KG)
-    # a split that fails to deliver the demand is not a valid optimum
-    shortfall = np.maximum(f.demand_Nm - (f.axle_torque_Nm), 0.0)
-    j = j + 1e-3 * shortfall  # kg/s per N·m: far above any fuel-rate difference
-    j = np.broadcast_to(j, grid.shape)
-    best = np.flatnonzero(j <= j.min() + 1e-15)
-    return float(grid[best[np.argmax(grid[best])]])
+    _check_dt(dt_s)
+    values = (wheel_speed_rad_s, throttle_pedal, soc, s)
+    for name, v in zip(("wheel_speed_rad_s", "throttle_pedal", "soc", "s"), values, strict=True):
+        if not math.isfinite(float(v)):
+            raise ValueError(f"powertrain: {name}={v!r} must be finite")
+    tb = powertrain_tables(vehicle)
+    if split_grid is None:
+        grid = tb.split_grid
+    else:
+        grid = np.ascontiguousarray(np.asarray(split_grid, dtype=np.float64).reshape(-1))
+        if grid.size == 0 or not np.all(np.isfinite(grid)):
+            raise ValueError(f"split_grid={split_grid!r} must hold one or more finite splits")
+    costs = np.empty(grid.size)
+    pk.aecms_costs(tb, int(gear), float(wheel_speed_rad_s), float(throttle_pedal), float(soc),
+                   float(s), float(dt_s), grid, costs)
+    return float(pk.best_split(grid, costs))
+
+
+def _check_dt(dt_s: float) -> None:
+    if not (isinstance(dt_s, (int, float, np.floating)) and float(dt_s) > 0.0
+            and math.isfinite(float(dt_s))):
+        raise ValueError(f"dt_s={dt_s!r} must be > 0 s")
 
 
 @dataclass
@@ -335,12 +264,57 @@ class PowertrainState:
     energy_J: dict[str, float] = field(default_factory=dict)
 
 
+class FlowRow:
+    """One step's flows as Python floats, read from a kernel row by field name.
+
+    Attribute names as :class:`Flows` (``f.axle_torque_Nm``, ``f.losses_W["etm"]``);
+    ``gear`` an ``int`` and ``engine_on`` a ``bool``. Treat it as read-only.
+    """
+
+    __slots__ = ("row", "_diff_ratio")
+
+    def __init__(self, row: np.ndarray, diff_ratio: float) -> None:
+        self.row = row
+        self._diff_ratio = diff_ratio
+
+    def __getattr__(self, name: str) -> float:
+        try:
+            i = _FLOW_INDEX[name]
+        except KeyError:
+            raise AttributeError(name) from None
+        v = float(self.row[i])
+        if i == pk.F_GEAR:
+            return int(v)
+        if i == pk.F_ENGINE_ON:
+            return v > 0.0
+        return v
+
+    @property
+    def losses_W(self) -> dict[str, float]:
+        """Return the named losses [W] (``LOSS_NAMES``)."""
+        return {k: float(v) for k, v in zip(LOSS_NAMES, self.row[pk.LOSS_COLUMNS], strict=True)}
+
+    @property
+    def wheel_power_W(self) -> float:
+        """Return the powertrain power delivered to the driven axle [W]."""
+        return self.axle_torque_Nm * self.shaft_speed_rad_s / self._diff_ratio
+
+    def as_dict(self) -> dict[str, object]:
+        """Return every field as a dict (``losses_W`` a dict of floats)."""
+        out: dict[str, object] = {k: getattr(self, k) for k in pk.FLOW_FIELDS[: pk.F_LOSS_ICE]}
+        out["losses_W"] = self.losses_W
+        return out
+
+
 class Powertrain:
-    """Stateful powertrain: gear logic with its shift time, SOC, fuel, A-ECMS memory and
-    the energy accumulators of the audit."""
+    """Stateful powertrain of one car: gear logic with its shift time, SOC, fuel, A-ECMS
+    memory and the energy accumulators of the audit, over the compiled kernel."""
 
     def __init__(self, vehicle: Vehicle, soc_init: float | None = None) -> None:
         self.vehicle = vehicle
+        self.tables = powertrain_tables(vehicle)
+        self._row = np.zeros(pk.N_FLOWS)
+        self._costs = np.zeros(self.tables.split_grid.size)
         self.reset(soc_init)
 
     def reset(self, soc_init: float | None = None) -> PowertrainState:
@@ -354,48 +328,36 @@ class Powertrain:
         return self.state
 
     def select_gear(self, wheel_speed_rad_s: float, throttle_pedal: float, brake_pedal: float, dt_s: float) -> int:
-        """Return the gear engaged for this step, advancing the 0.1 s shift (§13.1)."""
+        """Return the gear engaged for this step, advancing the 0.1 s shift (§13.1,
+        :func:`hev_gym.kernels.powertrain.shift_step`)."""
         st = self.state
-        gb = self.vehicle.gearbox
-        w_sh = self.vehicle.design.differential.ratio * max(wheel_speed_rad_s, 0.0)
-        if st.shift_timer_s > 0.0:
-            st.shift_timer_s -= dt_s
-            if st.shift_timer_s <= 1e-12:
-                st.shift_timer_s = 0.0
-                st.gear = st.target_gear
-            return st.gear
-        # the schedule reads the driver's pedal k: the engine throttle kt of the thesis's
-        # schedule jumps with every A-ECMS decision and would make the box hunt
-        load = throttle_pedal if brake_pedal <= 0 else 0.0
-        new = int(gb.select_gear(st.gear, w_sh, load, brake_pedal))
-        if new != st.gear:
-            st.target_gear = new
-            st.shift_timer_s = self.vehicle.design.gearbox.shift_time_s
+        st.gear, st.target_gear, st.shift_timer_s = pk.shift_step(
+            self.tables, int(st.gear), int(st.target_gear), float(st.shift_timer_s),
+            float(wheel_speed_rad_s), float(throttle_pedal), float(brake_pedal), float(dt_s),
+        )
         return st.gear
 
     def aecms(self, wheel_speed_rad_s: float, throttle_pedal: float, dt_s: float) -> float:
         """Return the A-ECMS split u* for this step and adapt s every Δt by (24)."""
         st = self.state
-        psd = self.vehicle.design.psd
+        tb = self.tables
         st.since_adapt_s += dt_s
-        if st.since_adapt_s >= psd.adapt_period_s - 1e-12:
+        if st.since_adapt_s >= tb.psd_adapt_period_s - 1e-12:
             st.since_adapt_s = 0.0
-            new_s = adapt_equivalence_factor(st.s_prev, st.s_prev2, st.soc, psd)
+            new_s = pk.adapt_equivalence_factor(tb, st.s_prev, st.s_prev2, st.soc)
             st.s_prev2, st.s_prev = st.s_prev, new_s
             st.s = new_s
-        gear = self.state.gear
-        if np.ndim(wheel_speed_rad_s) == 0 and np.ndim(throttle_pedal) == 0 and np.ndim(st.soc) == 0:
-            # one state: the scalar twin, equal to aecms_split bit for bit (powertrain_fast)
-            from hev_gym.powertrain_fast import fast_powertrain
+        return float(pk.aecms_split(tb, int(st.gear), float(wheel_speed_rad_s),
+                                    float(throttle_pedal), float(st.soc), float(st.s),
+                                    float(dt_s), self._costs))
 
-            return fast_powertrain(self.vehicle).aecms_split(
-                gear=gear, wheel_speed_rad_s=wheel_speed_rad_s, throttle_pedal=throttle_pedal,
-                soc=st.soc, s=st.s, dt_s=dt_s,
-            )
-        return aecms_split(
-            self.vehicle, gear=gear, wheel_speed_rad_s=wheel_speed_rad_s,
-            throttle_pedal=throttle_pedal, soc=st.soc, s=st.s, dt_s=dt_s,
-        )
+    def solve(self, gear: int, wheel_speed_rad_s: float, throttle_pedal: float,
+              brake_pedal: float, split: float, dt_s: float) -> FlowRow:
+        """Return the flows of one step at this state (pure: nothing is booked)."""
+        row = np.empty(pk.N_FLOWS)
+        pk.solve(self.tables, int(gear), float(wheel_speed_rad_s), float(throttle_pedal),
+                 float(brake_pedal), float(split), float(self.state.soc), float(dt_s), row)
+        return FlowRow(row, self.tables.diff_ratio)
 
     def step(
         self,
@@ -405,19 +367,14 @@ class Powertrain:
         brake_pedal: float,
         split: float,
         dt_s: float,
-    ) -> Flows:
+    ) -> FlowRow:
         """Advance one step with the given pedal and split; return its flows."""
-        st = self.state
         gear = self.select_gear(wheel_speed_rad_s, throttle_pedal, brake_pedal, dt_s)
-        f = solve(
-            self.vehicle, gear=gear, wheel_speed_rad_s=wheel_speed_rad_s,
-            throttle_pedal=throttle_pedal, brake_pedal=brake_pedal, split=split,
-            soc=st.soc, dt_s=dt_s,
-        )
+        f = self.solve(gear, wheel_speed_rad_s, throttle_pedal, brake_pedal, split, dt_s)
         self.account(f, wheel_speed_rad_s, dt_s)
         return f
 
-    def account(self, f: Flows, wheel_speed_rad_s: float, dt_s: float) -> None:
+    def account(self, f: Flows | FlowRow, wheel_speed_rad_s: float, dt_s: float) -> None:
         """Book one step's flows: energies of the audit, SOC, fuel, last throttle, time."""
         st = self.state
         w_w = max(wheel_speed_rad_s, 0.0)
@@ -432,8 +389,9 @@ class Powertrain:
         e["friction_brake"] += (
             2.0 * (float(f.front_brake_per_wheel_Nm) + float(f.rear_brake_per_wheel_Nm)) * w_w * dt_s
         )
+        losses = f.losses_W
         for k in LOSS_NAMES:
-            e[f"loss_{k}"] += float(f.losses_W[k]) * dt_s
+            e[f"loss_{k}"] += float(losses[k]) * dt_s
         st.soc = float(f.soc_next)
         st.fuel_used_kg += fuel * dt_s
         st.last_throttle = float(f.throttle)

@@ -1079,7 +1079,7 @@ class Motor:
         Keys: ``speed_rad_s`` (n_w,) and ``torque_fraction`` (n_f,) axes (the torque axis is
         the fraction of :meth:`max_torque_Nm_at`), and on that grid (n_w, n_f)
         ``total_loss_W`` (QCu + QS,Fe + QR,Fe + QWF), ``winding_C`` and ``magnet_C``. For
-        scalar re-implementations (``hev_gym.powertrain_fast``); bilinear and clamped
+        the compiled kernels (``hev_gym.kernels.tables``); bilinear and clamped
         like :class:`~hev_gym.maps.GridMap2D`.
         """
         return {

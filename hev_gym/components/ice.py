@@ -1279,7 +1279,7 @@ class Engine:
         ``fuel_per_cycle_kg`` (n_kt, n_w) as in :class:`EngineMaps`; ``torque_envelope_Nm``
         (n_kt, n_w), the running maximum along kt that :meth:`throttle_for_torque` inverts;
         ``cycles_per_rad`` (float), ncyl/(4π), the factor of :meth:`fuel_rate_kg_s`. For
-        scalar re-implementations (``hev_gym.powertrain_fast``).
+        the compiled kernels (``hev_gym.kernels.tables``).
         """
         return {
             "throttle": self._torque.x.copy(),

@@ -23,14 +23,15 @@ from hev_gym.cycle_driver import CycleFollowerDesign
 from hev_gym.cycles import DriveCycle, load_cycle
 from hev_gym.envs.lifecycle import STEP_AFTER_END, STEP_BEFORE_RESET, ResetNeeded, copyable_state
 from hev_gym.envs.observations import POWERTRAIN_OBS_NAMES
+from hev_gym.kernels import cycle as kc
+from hev_gym.kernels.tables import powertrain_tables
 from hev_gym.objective import (
     FO_SCALE_S_PER_SQRT_J,
     failure_objective,
     fuel_L_per_100km,
     soc_corrected_fuel_kg,
 )
-from hev_gym.powertrain import LOSS_NAMES, path_limits, solve
-from hev_gym.psd import adapt_equivalence_factor, equivalent_fuel_rate_kg_s
+from hev_gym.powertrain import LOSS_NAMES
 from hev_gym.vehicle import Vehicle, VehicleDesign, load_vehicle
 
 CONTROL_MODES = ("split", "driver", "full")
@@ -70,8 +71,6 @@ PREVIEW_SPACING_S = 1.0
 WINDING_LIMIT_C = 500.0
 MAGNET_LIMIT_C = 200.0
 FAILURES = ("fuel_empty",)
-_SHIFT_DONE_S = 1e-12
-"""A shift timer at or below this has run out (same tolerance as Powertrain.select_gear)."""
 
 BASE_OBS_NAMES = (
     "speed_m_s",
@@ -85,19 +84,6 @@ BASE_OBS_NAMES = (
 _BASE_SCALE = (1 / 50, 1 / 5, 1 / 50, 1 / 5, 1 / 5, 1, 1, 1, 1, 1 / 6, 1, 1, 1, 1, 1, 1)
 _PREVIEW_SCALE = 1 / 50
 
-_ENERGY_KEYS = (
-    "fuel",
-    "electrochemical",
-    "wheel",
-    "wheel_positive",
-    "regen",
-    *(f"loss_{k}" for k in LOSS_NAMES),
-    "chassis_drive",
-    "friction_brakes",
-    "rolling",
-    "drag",
-    "driveline_inertia",
-)
 
 
 def preview_offsets_s(preview_s: float) -> np.ndarray:
@@ -168,21 +154,66 @@ def validate_kwargs(
     return int(round(n_inner))
 
 
-class CycleBatch:
-    """N cars following one drive cycle, stepped together with numpy (no loop over cars).
+class _Columns:
+    """A name -> column view of a state matrix (``batch.state["soc"]`` is column S_SOC).
 
-    State (arrays of shape (N,)): time, speed, the follower's error integral, gear and
-    shift timer (0.1 s dual-clutch shifts, as ``Powertrain.select_gear``), SOC, fuel,
-    A-ECMS equivalence factors, the energies of the audit and the tracking error.
-
-    Each env step of ``dt_s`` runs ``n_inner`` sub-steps of ``inner_dt_s``:
-    follower (or the agent's) pedal -> gear schedule -> :func:`hev_gym.powertrain.solve`
-    -> :class:`~hev_gym.chassis.longitudinal.LongitudinalChassis` step; the equivalence
-    factor s is adapted by (24) every Δt (``psd.adapt_period_s``) of simulated time.
-    The powertrain is read at the sub-step's predicted mean speed (see
-    :meth:`_powertrain_wheel_speed`) and its path limits are computed once per sub-step
-    and shared by the follower and :func:`solve`.
+    Reading a float column gives a view; whole-number and flag columns read as int64 and
+    bool copies. Assigning writes into the matrix, so the matrix stays the only store
+    (a copy or a pickle of the batch carries one array).
     """
+
+    __slots__ = ("_owner", "_attr", "_index", "_ints", "_bools")
+
+    def __init__(self, owner: Any, attr: str, fields: tuple[str, ...], ints=(), bools=()) -> None:
+        self._owner = owner
+        self._attr = attr
+        self._index = {k: i for i, k in enumerate(fields)}
+        self._ints = frozenset(ints)
+        self._bools = frozenset(bools)
+
+    def __getitem__(self, key: str) -> np.ndarray:
+        col = getattr(self._owner, self._attr)[:, self._index[key]]
+        if key in self._bools:
+            return col != 0.0
+        if key in self._ints:
+            return col.astype(np.int64)
+        return col
+
+    def __setitem__(self, key: str, value: ArrayLike) -> None:
+        getattr(self._owner, self._attr)[:, self._index[key]] = value
+
+    def __contains__(self, key: object) -> bool:
+        return key in self._index
+
+    def __iter__(self):
+        return iter(self._index)
+
+    def keys(self):
+        """Return the field names."""
+        return self._index.keys()
+
+    def items(self):
+        """Return (name, column) pairs."""
+        return [(k, self[k]) for k in self._index]
+
+
+class CycleBatch:
+    """N cars following one drive cycle, stepped together by the compiled cycle kernel.
+
+    State: one row per car of :attr:`S` (columns ``kernels.cycle.STATE_FIELDS``: time,
+    speed, the follower's error integral, gear and shift timer, SOC, fuel, A-ECMS
+    equivalence factors, the tracking error, the path limits of the coming step, ...) and
+    of :attr:`E` (the audit's energies, ``kernels.cycle.ENERGY_FIELDS``); ``state`` and
+    ``energy_J`` read them by name.
+
+    Each env step of ``dt_s`` runs ``n_inner`` sub-steps of ``inner_dt_s`` in
+    :func:`hev_gym.kernels.cycle.car_step`: follower (or the agent's) pedal -> gear
+    schedule -> powertrain -> 1-D chassis; the equivalence factor s is adapted by (24)
+    every Δt (``psd.adapt_period_s``) of simulated time. Many cars run on every core.
+    """
+
+    PARALLEL_FROM = 16
+    """Batches of at least this many cars spread over the cores."""
 
     def __init__(
         self,
@@ -219,75 +250,38 @@ class CycleBatch:
         self.diff_ratio = self.design.differential.ratio
         self.pack_energy_J = self.design.battery.energy_J
         self.obs_scale = np.array(list(_BASE_SCALE) + [_PREVIEW_SCALE] * self.preview.size)
-        self._template = self._reset_template()
-        n = self.n
-        self.state: dict[str, np.ndarray] = {
-            k: np.zeros(n, dtype=np.asarray(v).dtype) for k, v in self._template.items()
-        }
-        self.energy_J = {k: np.zeros(n) for k in _ENERGY_KEYS}
-        self.limits = tuple(np.zeros(n, dtype=np.asarray(x).dtype) for x in self._template_limits)
-        self.reset(np.ones(n, dtype=bool))
+        self.tables = powertrain_tables(vehicle)
+        self.cycle_tables = kc.cycle_tables(
+            vehicle, cycle, self.chassis, self.follower, self.max_brake_torque_Nm
+        )
+        self.S = np.zeros((self.n, len(kc.STATE_FIELDS)))
+        self.E = np.zeros((self.n, len(kc.ENERGY_FIELDS)))
+        self._step_kernel = kc.cycle_step_parallel if self.n >= self.PARALLEL_FROM else kc.cycle_step
+        self._no_log = np.zeros((self.n, 0, 0))
+        self.reset(np.ones(self.n, dtype=bool))
+
+    @property
+    def state(self) -> _Columns:
+        """Return the state matrix by name (``state["soc"]``: the (N,) SOC column)."""
+        return _Columns(self, "S", kc.STATE_FIELDS, kc.INT_FIELDS, kc.BOOL_FIELDS)
+
+    @property
+    def energy_J(self) -> _Columns:
+        """Return the energy matrix by name (``energy_J["fuel"]``: fuel energy so far [J])."""
+        return _Columns(self, "E", kc.ENERGY_FIELDS)
+
+    @property
+    def limits(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Return (Ct,Max, Ce,Max, Ce,Min) at the axle [N·m] for the coming sub-step."""
+        return self.S[:, kc.S_CT_MAX], self.S[:, kc.S_CE_MAX], self.S[:, kc.S_CE_MIN]
 
     # -- reset -------------------------------------------------------------------------
-    def _reset_template(self) -> dict[str, Any]:
-        """Return the state of one car at the start of the cycle (the same for every car)."""
-        v0 = float(self.cycle.speed_at(0.0))
-        mass = self.empty_mass_kg + self.vehicle.fuel_tank.initial_mass_kg
-        me0 = float(self.chassis.effective_mass_kg(mass, 1, coupled=False))
-        w0 = v0 / self.wheel_radius_m
-        self._template_limits = path_limits(
-            self.vehicle, np.array([1]), np.array([w0]), np.array([self.soc_init]), self.inner_dt_s
-        )
-        tw, tpm = self.vehicle.motor.temperatures_C(0.0, self.diff_ratio * w0)
-        s0 = self.psd.s_init
-        return {
-            "sub_steps": np.int64(0),
-            "t_s": 0.0,
-            "speed_m_s": v0,
-            "accel_m_s2": 0.0,
-            "distance_m": 0.0,
-            "integral_m": 0.0,
-            "gear": np.int64(1),
-            "target_gear": np.int64(1),
-            "shift_timer_s": 0.0,
-            "soc": self.soc_init,
-            "fuel_used_kg": 0.0,
-            "s": s0,
-            "s_prev": s0,
-            "s_prev2": s0,
-            "since_adapt_s": 0.0,
-            "effective_mass_kg": me0,
-            "kinetic_start_J": 0.5 * me0 * v0 * v0,
-            "sq_error_m2_s": 0.0,
-            "fo": 0.0,
-            "failed": False,
-            "throttle": 0.0,
-            "brake": 0.0,
-            "split": 0.0,
-            "engine_torque_Nm": 0.0,
-            "engine_speed_rad_s": 0.0,
-            "motor_torque_Nm": 0.0,
-            "shaft_speed_rad_s": self.diff_ratio * w0,
-            "brake_torque_Nm": 0.0,
-            "winding_C": float(tw),
-            "magnet_C": float(tpm),
-            "reward_fuel_J": 0.0,
-            "reward_ec_J": 0.0,
-            "reward_sq_error": 0.0,
-        }
-
     def reset(self, mask: np.ndarray) -> None:
         """Put the cars where ``mask`` is True back to the start of the cycle."""
-        mask = np.asarray(mask, dtype=bool)
-        # new arrays (never in-place): a state array may be shared with a caller's result
-        st = self.state
-        for k, v in self._template.items():
-            st[k] = np.where(mask, np.asarray(v, dtype=st[k].dtype), st[k])
-        for k, arr in self.energy_J.items():
-            self.energy_J[k] = np.where(mask, 0.0, arr)
-        self.limits = tuple(
-            np.where(mask, v[0], arr)
-            for arr, v in zip(self.limits, self._template_limits, strict=True)
+        mask = np.ascontiguousarray(np.broadcast_to(np.asarray(mask, dtype=bool), (self.n,)))
+        kc.reset_cars(
+            self.tables, self.cycle_tables, self.S, self.E, mask, self.soc_init,
+            float(self.psd.s_init), self.inner_dt_s,
         )
 
     # -- helpers -----------------------------------------------------------------------
@@ -296,205 +290,64 @@ class CycleBatch:
         """Return the vehicle mass with the fuel left [kg] (SPEC §2.10)."""
         return self.empty_mass_kg + self.vehicle.fuel_tank.remaining_kg(self.state["fuel_used_kg"])
 
-    def _follower_pedal(self, horizon_s: float, integral: np.ndarray, drive_max: np.ndarray):
-        st = self.state
-        t = st["t_s"]
-        return self.follower.pedal(
-            st["speed_m_s"],
-            self.cycle.speed_at(t),
-            self.cycle.speed_at(t + horizon_s),
-            integral,
-            self.mass_kg,
-            st["effective_mass_kg"],
-            drive_max,
-            horizon_s,
-        )
-
-    def _powertrain_wheel_speed(self, dt_s: float) -> np.ndarray:
-        """Return the wheel speed [rad/s] the powertrain is evaluated at for a sub-step.
-
-        The predicted mean speed of the sub-step, v + ½·a·Δt with the last sub-step's
-        acceleration (explicit midpoint predictor): the chassis's work is F·v̄·Δt, so a
-        powertrain read at the start speed would deliver less power than the chassis
-        absorbs (an O(Δt) audit error); the predictor makes it O(Δt²).
-        """
-        st = self.state
-        v_mid = np.maximum(st["speed_m_s"] + 0.5 * st["accel_m_s2"] * dt_s, 0.0)
-        return v_mid / self.wheel_radius_m
-
     def driver_pedal(self) -> np.ndarray:
         """Return the follower's pedal (> 0 throttle, < 0 brake) for the coming env step.
 
         Pure (no state changes): feed-forward over the whole step ``dt_s`` and the PI
         correction, with the path limits of the current state.
         """
-        drive_max = self.limits[0] + self.limits[1]
-        pedal, _ = self._follower_pedal(self.dt_s, self.state["integral_m"], drive_max)
-        return pedal
+        out = np.empty(self.n)
+        kc.follower_pedals(self.tables, self.cycle_tables, self.S, self.dt_s, out)
+        return out
 
     def aecms_split(self, throttle_pedal: np.ndarray | None = None) -> np.ndarray:
         """Return the A-ECMS split u* (22) per car for the coming env step, shape (N,).
 
-        The batched form of :func:`hev_gym.powertrain.aecms_split`: every candidate of
-        the ``psd.split_grid()`` runs through the same :func:`solve` (an (N, n_u) solve),
-        J = ṁφ + s·P_ec/LHV plus the shortfall penalty, ties to the split closest to
-        pure electric. Pure: s is adapted by (24) in :meth:`step`, not here. The throttle
-        is the given one, or the follower's for the coming step.
+        Every candidate of the ``psd.split_grid()`` runs through the powertrain kernel:
+        J = ṁφ + s·P_ec/LHV plus the shortfall penalty, ties to the split closest to pure
+        electric. Pure: s is adapted by (24) in :meth:`step`, not here. The throttle is
+        the given one, or the follower's for the coming step.
         """
-        st = self.state
-        k = np.maximum(
-            self.driver_pedal()
-            if throttle_pedal is None
-            else np.asarray(throttle_pedal, dtype=float),
-            0.0,
+        out = np.empty(self.n)
+        follow = throttle_pedal is None
+        k = np.zeros(self.n) if follow else _command(throttle_pedal, self.n)
+        kc.aecms_splits(
+            self.tables, self.cycle_tables, self.S, k, follow, self.dt_s, self.inner_dt_s, out
         )
-        k = np.broadcast_to(k, (self.n,))
-        col = tuple(np.asarray(x)[:, None] for x in self.limits)
-        w = self._powertrain_wheel_speed(self.inner_dt_s)[:, None]
-        f = solve(
-            self.vehicle,
-            gear=st["gear"][:, None],
-            wheel_speed_rad_s=w,
-            throttle_pedal=k[:, None],
-            brake_pedal=0.0,
-            split=self.split_grid[None, :],
-            soc=st["soc"][:, None],
-            dt_s=self.inner_dt_s,
-            limits=col,
-        )
-        j = equivalent_fuel_rate_kg_s(
-            f.fuel_rate_kg_s, f.electrochemical_power_W, st["s"][:, None], GASOLINE_LHV_J_KG
-        )
-        j = j + 1e-3 * np.maximum(f.demand_Nm - f.axle_torque_Nm, 0.0)  # as aecms_split
-        j = np.broadcast_to(j, (self.n, self.split_grid.size))
-        best = j <= j.min(axis=1, keepdims=True) + 1e-15
-        last = self.split_grid.size - 1 - np.argmax(best[:, ::-1], axis=1)
-        return self.split_grid[last]
+        return out
 
     # -- stepping ----------------------------------------------------------------------
-    def step(self, pedal: np.ndarray | None, split: np.ndarray | None) -> None:
+    def step(
+        self, pedal: np.ndarray | None, split: np.ndarray | None, log: np.ndarray | None = None
+    ) -> None:
         """Advance every car by one env step (``n_inner`` sub-steps).
 
         Args:
             pedal: (N,) pedals in [-1, 1] held over the step, or None: the follower drives.
             split: (N,) splits u in [-1, 1] held over the step, or None: A-ECMS splits
                 (once per env step, with the agent's throttle).
+            log: optional (N, n_inner, len(kernels.cycle.LOG_FIELDS)) array that receives
+                each sub-step's powertrain inputs.
         """
-        if split is None:
-            split = self.aecms_split(None if pedal is None else np.maximum(pedal, 0.0))
-        for i in range(self.n_inner):
-            self._sub_step(pedal, split, reuse_limits=(i == 0))
-        st = self.state
-        # (24): s adapted every Δt of simulated time
-        st["since_adapt_s"] += self.dt_s
-        due = st["since_adapt_s"] >= self.psd.adapt_period_s - 1e-12
-        new_s = adapt_equivalence_factor(st["s_prev"], st["s_prev2"], st["soc"], self.psd)
-        st["s_prev2"] = np.where(due, st["s_prev"], st["s_prev2"])
-        st["s_prev"] = np.where(due, new_s, st["s_prev"])
-        st["s"] = np.where(due, new_s, st["s"])
-        st["since_adapt_s"] = np.where(due, 0.0, st["since_adapt_s"])
-        # steady-state temperatures (§8, as HEVLap-v0) and the path limits for the next step
-        tw, tpm = self.vehicle.motor.temperatures_C(st["motor_torque_Nm"], st["shaft_speed_rad_s"])
-        st["winding_C"] = np.asarray(tw, dtype=float) * np.ones(self.n)
-        st["magnet_C"] = np.asarray(tpm, dtype=float) * np.ones(self.n)
-        self.limits = path_limits(
-            self.vehicle,
-            st["gear"],
-            self._powertrain_wheel_speed(self.inner_dt_s),
-            st["soc"],
-            self.inner_dt_s,
+        follow = pedal is None
+        aecms = split is None
+        p = self._zeros if follow else _command(pedal, self.n)
+        u = self._zeros if aecms else _command(split, self.n)
+        self._step_kernel(
+            self.tables, self.cycle_tables, self.S, self.E, p, u, follow, aecms,
+            self.n_inner, self.dt_s, self.inner_dt_s, self._no_log if log is None else log,
         )
-        st["failed"] = st["failed"] | self.vehicle.fuel_tank.is_empty(st["fuel_used_kg"])
 
-    def _sub_step(self, pedal_cmd, split, reuse_limits: bool) -> None:
+    @property
+    def _zeros(self) -> np.ndarray:
+        return np.zeros(self.n)
+
+    def powertrain_wheel_speed_rad_s(self) -> np.ndarray:
+        """Return the wheel speed [rad/s] the powertrain is read at in the coming sub-step:
+        the predicted mean speed v + ½·a·Δt with the last sub-step's acceleration."""
         st = self.state
-        e = self.energy_J
-        dt = self.inner_dt_s
-        veh = self.vehicle
-        v = st["speed_m_s"]
-        w = self._powertrain_wheel_speed(dt)
-        # gear: a running 0.1 s shift ends (Powertrain.select_gear, vectorised)
-        timer = st["shift_timer_s"]
-        shifting = timer > 0.0
-        timer = np.where(shifting, timer - dt, timer)
-        ended = shifting & (timer <= _SHIFT_DONE_S)
-        timer = np.where(ended, 0.0, timer)
-        gear = np.where(ended, st["target_gear"], st["gear"])
-        if reuse_limits and not np.any(ended):
-            limits = self.limits  # computed at this very state at the end of the last step
-        else:
-            limits = path_limits(veh, gear, w, st["soc"], dt)
-        mass = self.mass_kg
-        if pedal_cmd is None:
-            pedal, st["integral_m"] = self._follower_pedal(
-                dt, st["integral_m"], limits[0] + limits[1]
-            )
-        else:
-            pedal = pedal_cmd
-        k = np.maximum(pedal, 0.0)
-        kb = np.maximum(-pedal, 0.0)
-        # the schedule reads the pedal; a new shift starts its timer (old gear this step)
-        new = veh.gearbox.select_gear(gear, self.diff_ratio * w, np.where(kb > 0.0, 0.0, k), kb)
-        start = (~shifting) & (new != gear)
-        st["target_gear"] = np.where(start, new, st["target_gear"])
-        st["shift_timer_s"] = np.where(start, self.shift_time_s, timer)
-        st["gear"] = gear
-        f = solve(
-            veh,
-            gear=gear,
-            wheel_speed_rad_s=w,
-            throttle_pedal=k,
-            brake_pedal=kb,
-            split=split,
-            soc=st["soc"],
-            dt_s=dt,
-            limits=limits,
-        )
-        # (90) in the engaged gear; the ETM alone when the engine is declutched
-        me = self.chassis.effective_mass_kg(mass, gear, f.engine_on)
-        e["driveline_inertia"] += 0.5 * (me - st["effective_mass_kg"]) * v * v
-        friction_Nm = 2.0 * (f.front_brake_per_wheel_Nm + f.rear_brake_per_wheel_Nm)
-        ch = self.chassis.step(
-            v,
-            f.axle_torque_Nm / self.wheel_radius_m,
-            friction_Nm / self.wheel_radius_m,
-            mass,
-            me,
-            dt,
-        )
-        # -- the audit: powertrain flows at the predicted mean speed, chassis work at v̄
-        fuel = f.fuel_rate_kg_s
-        p_wheel = f.axle_torque_Nm * w
-        e["fuel"] += GASOLINE_LHV_J_KG * fuel * dt
-        e["electrochemical"] += f.electrochemical_power_W * dt
-        e["wheel"] += p_wheel * dt
-        e["wheel_positive"] += np.maximum(p_wheel, 0.0) * dt
-        e["regen"] += f.regen_axle_Nm * w * dt
-        for name in LOSS_NAMES:
-            e[f"loss_{name}"] += f.losses_W[name] * dt
-        e["chassis_drive"] += ch.drive_J
-        e["friction_brakes"] += ch.brake_J
-        e["rolling"] += ch.rolling_J
-        e["drag"] += ch.drag_J
-        # -- state
-        st["soc"] = f.soc_next
-        st["fuel_used_kg"] = st["fuel_used_kg"] + fuel * dt
-        st["distance_m"] = st["distance_m"] + 0.5 * (v + ch.speed_m_s) * dt
-        st["speed_m_s"] = ch.speed_m_s
-        st["accel_m_s2"] = ch.accel_m_s2
-        st["sub_steps"] = st["sub_steps"] + 1
-        st["t_s"] = st["sub_steps"] * dt  # counted, not summed: no drift over a long cycle
-        err = ch.speed_m_s - self.cycle.speed_at(st["t_s"])
-        st["sq_error_m2_s"] = st["sq_error_m2_s"] + err * err * dt
-        st["effective_mass_kg"] = me
-        st["throttle"] = k
-        st["brake"] = kb
-        st["split"] = np.asarray(split, dtype=float)
-        st["engine_torque_Nm"] = f.engine_torque_Nm
-        st["engine_speed_rad_s"] = f.engine_speed_rad_s
-        st["motor_torque_Nm"] = f.motor_torque_Nm
-        st["shaft_speed_rad_s"] = f.shaft_speed_rad_s
-        st["brake_torque_Nm"] = friction_Nm
+        v_mid = np.maximum(st["speed_m_s"] + 0.5 * st["accel_m_s2"] * self.inner_dt_s, 0.0)
+        return v_mid / self.wheel_radius_m
 
     # -- what the env reads --------------------------------------------------------------
     @property
@@ -926,7 +779,7 @@ class HEVCycleEnv(gym.Env):
         b = self.batch
         return {
             "gear": int(b.state["gear"][0]),
-            "wheel_speed_rad_s": float(b._powertrain_wheel_speed(b.inner_dt_s)[0]),
+            "wheel_speed_rad_s": float(b.powertrain_wheel_speed_rad_s()[0]),
             "throttle_pedal": max(self.driver_pedal(), 0.0),
             "soc": float(b.state["soc"][0]),
             "dt_s": b.inner_dt_s,
@@ -1012,6 +865,11 @@ def split_action(control: str, a: np.ndarray) -> tuple[np.ndarray | None, np.nda
     if control == "driver":
         return a[:, 0].copy(), None
     return a[:, 0].copy(), a[:, 1].copy()
+
+
+def _command(value: ArrayLike, n: int) -> np.ndarray:
+    """Return a per-car command as a contiguous float64 array of shape (n,)."""
+    return np.ascontiguousarray(np.broadcast_to(np.asarray(value, dtype=np.float64), (n,)))
 
 
 def _scalar(v):

@@ -17,9 +17,9 @@ from hev_gym.constants import GASOLINE_LHV_J_KG, GRAVITY_M_S2, RAD_S_TO_RPM
 from hev_gym.driver import PedalController, SteeringController
 from hev_gym.envs.lifecycle import STEP_AFTER_END, STEP_BEFORE_RESET, ResetNeeded, copyable_state
 from hev_gym.envs.observations import POWERTRAIN_OBS_NAMES
+from hev_gym.kernels.powertrain import motor_temperatures_C
 from hev_gym.objective import FO_SCALE_S_PER_SQRT_J, failure_objective, lap_objective
 from hev_gym.powertrain import Powertrain
-from hev_gym.powertrain_fast import fast_powertrain
 from hev_gym.tracks import Track, load_track
 from hev_gym.vehicle import VehicleDesign, load_vehicle
 
@@ -233,7 +233,7 @@ class HEVLapEnv(gym.Env):
             d.chassis.wheelbase_m, d.chassis.steering_ratio_rad_per_m, d.chassis.rack_limit_m
         )
         self.powertrain = Powertrain(self.vehicle, soc_init=self.soc_init)
-        self._fast = fast_powertrain(self.vehicle)
+        self._pt_tables = self.powertrain.tables
         self._fuel_capacity_kg = float(self.vehicle.fuel_tank.initial_mass_kg)
         self.total_distance_m = self.laps * self.track.length_m
         self.energy_cap_J = (
@@ -352,11 +352,7 @@ class HEVLapEnv(gym.Env):
         wheels = st.wheel_speed_rad_s
         rear_l, rear_r = float(wheels[2]), float(wheels[3])
         w_wheel = max(0.5 * (rear_l + rear_r), 0.0)
-        pt = self.powertrain
-        fast = self._fast
-        # the scalar twins below compute exactly what the numpy methods do (tests:
-        # test_powertrain_fast.py, test_gearbox.py, test_differential.py, test_brakes.py)
-        gear = fast.select_gear(pt.state, w_wheel, k, kb, dt)
+        gear = self.powertrain.select_gear(w_wheel, k, kb, dt)
         u = split_cmd
         f = self._powertrain_step(w_wheel, k, kb, u, dt, gear)
         # differential (91)-(93) on the rear axle, ESP on single wheels (32)(33)
@@ -378,7 +374,7 @@ class HEVLapEnv(gym.Env):
         self.t_s += dt
         self.last_accel = (self.state.vx_m_s - v_prev) / dt
         self.regen_J += float(f.regen_axle_Nm) * w_wheel * dt
-        tw, tpm = fast.motor_temperatures_C(f.motor_torque_Nm, f.shaft_speed_rad_s)
+        tw, tpm = motor_temperatures_C(self._pt_tables, f.motor_torque_Nm, f.shaft_speed_rad_s)
         self.record = _StepRecord(k, kb, u, f, tw, tpm, active, rack)
         self._trace.append((self.state.x_m, self.state.y_m))
         self._geometry()
@@ -397,9 +393,7 @@ class HEVLapEnv(gym.Env):
 
     def _powertrain_step(self, w_wheel, k, kb, u, dt, gear):
         pt = self.powertrain
-        # the scalar fast path computes exactly what powertrain.solve does (tested to 1e-9)
-        f = self._fast.solve(gear=gear, wheel_speed_rad_s=w_wheel, throttle_pedal=k,
-                             brake_pedal=kb, split=u, soc=pt.state.soc, dt_s=dt)
+        f = pt.solve(gear, w_wheel, k, kb, u, dt)
         pt.account(f, w_wheel, dt)
         return f
 

@@ -30,7 +30,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from hev_gym.kernels.jit import jit
+from hev_gym.kernels.jit import jit, parallel_jit, prange
 
 if TYPE_CHECKING:
     from hev_gym.kernels.tables import PowertrainTables
@@ -471,10 +471,24 @@ def solve(
         dt: step length [s] > 0 (the SOC-window current limits).
         out: float64 array of at least :data:`N_FLOWS` entries.
     """
+    solve_at_limits(
+        tb, path_limits(tb, gear, wheel_speed_rad_s, soc, dt), gear, wheel_speed_rad_s,
+        throttle_pedal, brake_pedal, split, soc, dt, out,
+    )
+
+
+@jit
+def solve_at_limits(
+    tb: PowertrainTables, limits: tuple, gear: int, wheel_speed_rad_s: float,
+    throttle_pedal: float, brake_pedal: float, split: float, soc: float, dt: float,
+    out: np.ndarray,
+) -> None:
+    """Write :func:`solve`'s flows into ``out`` with the :func:`path_limits` of these inputs
+    already computed (``limits``), so a caller that also needs them computes them once."""
     (
         ct_max, ce_max, ce_min, w_sh, w_t, ig, available, eta_gb, j_t, ty_t, ocv,
         p_dis_max, p_chg_max, tmax_sh, i_sh, tx_sh, ocv_cell,
-    ) = path_limits(tb, gear, wheel_speed_rad_s, soc, dt)
+    ) = limits
     w_w = wheel_speed_rad_s if wheel_speed_rad_s >= 0.0 else 0.0
     kb = 0.0 if brake_pedal < 0.0 else (1.0 if brake_pedal > 1.0 else brake_pedal)
     braking = kb > 0.0
@@ -724,3 +738,60 @@ def shift_step(
     if new != gear:
         return gear, new, tb.shift_time_s
     return gear, target_gear, 0.0
+
+
+# --------------------------------------------------------------------------- batches
+
+LIMIT_FIELDS = (
+    "thermal_max_Nm",
+    "electric_max_Nm",
+    "electric_min_Nm",
+    "shaft_speed_rad_s",
+    "engine_speed_rad_s",
+    "gear_ratio",
+    "engine_available",
+)
+"""Columns of :func:`path_limits_many`'s output (``engine_available`` 0/1)."""
+
+
+@jit
+def path_limits_many(
+    tb: PowertrainTables, gear: np.ndarray, wheel_speed_rad_s: np.ndarray, soc: np.ndarray,
+    dt: float, out: np.ndarray,
+) -> None:
+    """Write :func:`path_limits` of every state (1-D inputs of one length) into the rows
+    of ``out`` (columns :data:`LIMIT_FIELDS`)."""
+    for n in range(gear.shape[0]):
+        lim = path_limits(tb, gear[n], wheel_speed_rad_s[n], soc[n], dt)
+        out[n, 0] = lim[0]
+        out[n, 1] = lim[1]
+        out[n, 2] = lim[2]
+        out[n, 3] = lim[3]
+        out[n, 4] = lim[4]
+        out[n, 5] = lim[5]
+        out[n, 6] = 1.0 if lim[6] else 0.0
+
+
+@jit
+def solve_many(
+    tb: PowertrainTables, gear: np.ndarray, wheel_speed_rad_s: np.ndarray,
+    throttle_pedal: np.ndarray, brake_pedal: np.ndarray, split: np.ndarray, soc: np.ndarray,
+    dt: float, out: np.ndarray,
+) -> None:
+    """Write :func:`solve` of every state (1-D inputs of one length) into the rows of
+    ``out`` (columns :data:`FLOW_FIELDS`)."""
+    for n in range(gear.shape[0]):
+        solve(tb, gear[n], wheel_speed_rad_s[n], throttle_pedal[n], brake_pedal[n], split[n],
+              soc[n], dt, out[n])
+
+
+@parallel_jit
+def solve_many_parallel(
+    tb: PowertrainTables, gear: np.ndarray, wheel_speed_rad_s: np.ndarray,
+    throttle_pedal: np.ndarray, brake_pedal: np.ndarray, split: np.ndarray, soc: np.ndarray,
+    dt: float, out: np.ndarray,
+) -> None:
+    """:func:`solve_many` spread over the cores (``prange``)."""
+    for n in prange(gear.shape[0]):
+        solve(tb, gear[n], wheel_speed_rad_s[n], throttle_pedal[n], brake_pedal[n], split[n],
+              soc[n], dt, out[n])

@@ -10,7 +10,6 @@ import pytest
 from gymnasium.vector import AutoresetMode
 
 import hev_gym  # noqa: F401 - registers the env ids
-import hev_gym.envs.cycle as cycle_module
 from agents.aecms import AECMSPolicy
 from hev_gym.envs.vector import HEVCycleVectorEnv
 
@@ -128,22 +127,22 @@ def test_aecms_policy_full_control_on_a_vector_env():
     assert np.all(obs[:, 0] > 0.0)
 
 
-def test_step_is_batched_not_a_loop_over_envs(monkeypatch):
-    calls = []
-    real = cycle_module.solve
-
-    def counting(*args, **kwargs):
-        calls.append(1)
-        return real(*args, **kwargs)
-
-    monkeypatch.setattr(cycle_module, "solve", counting)
+def test_step_is_batched_not_a_loop_over_envs():
     for n in (2, 16):
         venv = make_vec(n, control="driver")
         venv.reset(seed=0)
-        calls.clear()
+        batch = venv.unwrapped.batch
+        calls = []
+        real = batch._step_kernel
+
+        def counting(*args, _real=real, _calls=calls, **kwargs):
+            _calls.append(args[2].shape[0])  # the state matrix: every car at once
+            return _real(*args, **kwargs)
+
+        batch._step_kernel = counting
         venv.step(np.full((n, 1), 0.2, dtype=np.float32))
-        # one solve per sub-step plus one (N, n_u) A-ECMS solve, whatever N
-        assert len(calls) == venv.unwrapped.batch.n_inner + 1
+        # one kernel call per env step for the whole batch, whatever N
+        assert calls == [n]
 
 
 def test_same_step_autoreset_returns_final_obs_and_reset_obs():
