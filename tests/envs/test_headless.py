@@ -134,25 +134,30 @@ def test_check_env_with_default_arguments_passes_on_every_env_and_control(tmp_pa
     assert p.returncode == 0 and "CHECK-ENV-OK" in p.stdout, _explain(p)
 
 
-@pytest.mark.parametrize(
-    "env_id, kwargs",
-    [("HEVLap-v0", {"chassis": "mujoco"}), ("HEVLap-v0", {"chassis": "point"}), ("HEVCycle-v0", {})],
-    ids=["lap_mujoco", "lap_point", "cycle"],
-)
-def test_sb3_make_vec_env_works_on_every_env(env_id, kwargs, tmp_path):
-    from stable_baselines3.common.env_util import make_vec_env
+def test_sb3_make_vec_env_works_on_every_env(tmp_path):
+    p = run_script(
+        """
+        import numpy as np
+        import hev_gym
+        from stable_baselines3.common.env_util import make_vec_env
 
-    if env_id == "HEVCycle-v0":
-        (tmp_path / "cycle.csv").write_text(CYCLE_CSV)
-        kwargs = {"cycle": str(tmp_path / "cycle.csv")}
-    venv = make_vec_env(env_id, n_envs=2, env_kwargs=kwargs)
-    assert venv.render_mode == "rgb_array"  # what make_vec_env asks for by default
-    obs = venv.reset()
-    obs, rewards, dones, infos = venv.step(np.stack([venv.action_space.sample()] * 2))
-    assert obs.shape == (2, *venv.observation_space.shape) and np.all(np.isfinite(rewards))
-    frames = venv.get_images()
-    assert len(frames) == 2 and all(f.ndim == 3 and f.dtype == np.uint8 for f in frames)
-    venv.close()
+        cases = [("HEVLap-v0", {"chassis": "mujoco"}), ("HEVLap-v0", {"chassis": "point"}),
+                 ("HEVCycle-v0", {"cycle": "cycle.csv"})]
+        for env_id, kwargs in cases:
+            venv = make_vec_env(env_id, n_envs=2, env_kwargs=kwargs)
+            assert venv.render_mode == "rgb_array"  # what make_vec_env asks for by default
+            venv.reset()
+            obs, rewards, dones, infos = venv.step(np.stack([venv.action_space.sample()] * 2))
+            assert obs.shape == (2, *venv.observation_space.shape) and np.all(np.isfinite(rewards))
+            frames = venv.get_images()
+            assert len(frames) == 2 and all(f.ndim == 3 and f.dtype == np.uint8 for f in frames)
+            venv.close()
+            print("made", env_id, kwargs)
+        print("MAKE-VEC-ENV-OK")
+        """,
+        tmp_path,
+    )
+    assert p.returncode == 0 and "MAKE-VEC-ENV-OK" in p.stdout, _explain(p)
 
 
 def test_the_vector_env_renders_one_frame_per_sub_env(tmp_path):
