@@ -30,6 +30,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+import time
 import warnings
 from collections.abc import Sequence
 from pathlib import Path
@@ -79,6 +80,7 @@ def compare(
     ecms_s: float | None = None,
     dp_options: dict[str, Any] | None = None,
     traces: dict[str, dict[str, np.ndarray]] | None = None,
+    progress: bool = False,
 ) -> list[dict[str, Any]]:
     """Return one SPEC §6 result row per policy (plus the gap and correction keys), in order.
 
@@ -90,6 +92,9 @@ def compare(
         ecms_s: fixed ECMS equivalence factor; None: tuned for charge sustaining.
         dp_options: extra keyword arguments of :func:`agents.dp.solve_dp`.
         traces: if given, filled with each policy's per-step trace arrays (for plots).
+        progress: report on stderr a line as each policy starts and one as it finishes,
+            and the DP's own progress (``agents.dp.DPProgress``; unless ``dp_options``
+            sets ``progress``).
 
     Raises:
         ValueError: one-line message on a bad combination or an unknown policy.
@@ -109,6 +114,12 @@ def compare(
         if p.endswith(".zip") and not Path(p).exists():
             raise ValueError(f"policy {p!r}: file not found")
     dp_options = dict(dp_options or {})
+    dp_options.setdefault("progress", None if progress else False)
+
+    def say(message: str) -> None:
+        if progress:
+            print(f"compare: {message}", file=sys.stderr, flush=True)
+
     rows: dict[str, dict[str, Any]] = {}
     runs: dict[str, dict[str, np.ndarray]] = {} if traces is None else traces
     dp_result = None
@@ -116,7 +127,10 @@ def compare(
     order = [p for p in names if not (track is not None and p == "dp")]
     if len(order) < len(names):
         order.append("dp")
-    for name in order:
+    for i, name in enumerate(order, start=1):
+        tag = f"[{i}/{len(order)}] {name}"
+        say(f"{tag} ...")
+        t_policy = time.perf_counter()
         env = _make_env(vehicle, cycle, track, chassis)
         if name == "aecms":
             from agents.aecms import AECMSPolicy
@@ -127,6 +141,7 @@ def compare(
 
             s = ecms_s
             if s is None:
+                say(f"{tag}: tuning the equivalence factor for charge sustaining ...")
                 s, dsoc = tune_ecms(lambda: _make_env(vehicle, cycle, track, chassis),
                                     strict=False)
                 if abs(dsoc) >= 0.01:
@@ -147,6 +162,7 @@ def compare(
                 if "aecms" not in runs:
                     from agents.aecms import AECMSPolicy
 
+                    say(f"{tag}: the A-ECMS lap for the speed trace ...")
                     _, runs["aecms"] = run_episode(env, AECMSPolicy(env), seed=0)
                 dp_result = _lap_dp(vehicle, runs["aecms"], dp_options)
             policy = DPPolicy(env, dp_result)
@@ -155,6 +171,7 @@ def compare(
             from hev_gym.evaluate import evaluate_policy_seeds
 
             policy = load_model(name, env)
+            say(f"{tag}: evaluating over seeds 0, 1, 2 ...")
             spread = evaluate_policy_seeds(
                 lambda: _make_env(vehicle, cycle, track, chassis), policy, (0, 1, 2)
             )
@@ -163,6 +180,8 @@ def compare(
         if name.endswith(".zip"):  # learned rows carry ± std over evaluation seeds, n_seeds
             row.update({k: v for k, v in spread.items() if k.endswith("_std") or k == "n_seeds"})
         rows[name] = row
+        say(f"{tag}: done in {time.perf_counter() - t_policy:.1f} s (fuel {row['fuel_g']:.1f} g, "
+            f"SOC {row['soc_start']:.3f} -> {row['soc_end']:.3f})")
     out = [rows[n] for n in names]
     pack_J = float(env.unwrapped.design.battery.energy_J)  # the vehicle every row ran
     eta, source = 0.30, "default"
@@ -310,6 +329,8 @@ def add_compare_parser(subparsers: Any) -> argparse.ArgumentParser:
     p.add_argument("--json", action="store_true", help="print the JSON list of SPEC §6 rows")
     p.add_argument("--plots", metavar="DIR", default=None,
                    help="write speed/SOC and operating-point figures of every policy to DIR")
+    p.add_argument("--no-progress", dest="progress", action="store_false",
+                   help="print no progress on stderr (by default: a line per policy and the DP's bar)")
     p.set_defaults(func=cmd_compare)
     return p
 
@@ -328,6 +349,7 @@ def cmd_compare(args: argparse.Namespace) -> int:
             chassis=getattr(args, "chassis", "mujoco"),
             ecms_s=getattr(args, "ecms_s", None),
             traces=traces,
+            progress=getattr(args, "progress", True),
         )
     for w in caught:
         print(f"hev-gym compare: note: {w.message}", file=sys.stderr)

@@ -120,3 +120,22 @@ def test_bad_requests_raise_one_line_value_errors(kwargs, match):
     with pytest.raises(ValueError, match=match) as e:
         compare("thesis_neutral", **kwargs)
     assert "\n" not in str(e.value)
+
+
+def test_cli_progress_goes_to_stderr_and_json_stays_valid_on_stdout(capsys, tmp_path):
+    p = argparse.ArgumentParser()
+    add_compare_parser(p.add_subparsers(dest="command"))
+    csv = tmp_path / "c.csv"
+    csv.write_text("time_s,speed_kmh\n" + "\n".join(f"{t:g},{v * 3.6:g}" for t, v in zip(*CYCLE, strict=True)))
+    args = p.parse_args(["compare", "--cycle", str(csv), "--policies", "rule,dp", "--json"])
+    assert cmd_compare(args) == 0
+    captured = capsys.readouterr()
+    assert [r["policy"] for r in json.loads(captured.out)] == ["rule", "dp"]
+    err = captured.err
+    for line in ("compare: [1/2] rule ...", "compare: [2/2] dp ..."):
+        assert line in err
+    assert "compare: [1/2] rule: done in" in err and "compare: [2/2] dp: done in" in err
+    assert "DP c: done in" in err  # the DP's own line (stderr is not a terminal here)
+    quiet = p.parse_args(["compare", "--cycle", str(csv), "--policies", "rule", "--no-progress"])
+    assert cmd_compare(quiet) == 0
+    assert capsys.readouterr().err == ""
