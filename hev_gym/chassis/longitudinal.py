@@ -30,6 +30,10 @@ Step (``LongitudinalChassis.step``), exact and semi-implicit:
   float rounding) for every step: ½·me·(v1² − v0²) = me·(v1 − v0)·v̄ = Δt·v̄·ΣF.
 
 Everything is pure and vectorised: arrays of shape (N,) (a batch of cars) or scalars.
+The formulas are written once, as compiled scalar functions in
+``hev_gym.kernels.chassis`` (``effective_mass_factor``, ``wheel_load``, ``road_rolling``,
+``aero_drag``, ``longitudinal_step``), which compiled step loops call directly with
+``LongitudinalChassis.tables``; the methods here evaluate them over numpy arrays.
 """
 
 from __future__ import annotations
@@ -43,6 +47,7 @@ from numpy.typing import ArrayLike
 
 from hev_gym.checks import require_range
 from hev_gym.constants import GRAVITY_M_S2
+from hev_gym.kernels import chassis as kernel
 
 if TYPE_CHECKING:
     from hev_gym.vehicle import Vehicle
@@ -147,16 +152,27 @@ class LongitudinalStep:
     kinetic_change_J: np.ndarray
 
 
+def _flat(*values: ArrayLike) -> tuple[tuple[int, ...], list[np.ndarray]]:
+    """Return (broadcast shape, contiguous flat float copies) of the arguments."""
+    arrays = np.broadcast_arrays(*(np.asarray(v, dtype=float) for v in values))
+    return arrays[0].shape, [np.ascontiguousarray(a.ravel()) for a in arrays]
+
+
 class LongitudinalChassis:
-    """Runtime 1-D chassis: effective mass (90), resistances (9)(96), the exact step."""
+    """Runtime 1-D chassis: effective mass (90), resistances (9)(96), the exact step.
+
+    ``tables`` (:class:`~hev_gym.kernels.chassis.LongitudinalTables`) is what the
+    compiled kernels read.
+    """
 
     def __init__(self, design: LongitudinalChassisDesign) -> None:
         self.design = design
         self.wheel_radius_m = design.wheel_radius_m
         self.ratios = np.asarray(design.gear_ratios, dtype=float)
+        self.tables = kernel.longitudinal_tables(design)
         # (90): me/m per gear when the gearbox turns with the wheels, and declutched
-        self.coupled_factors = 1.04 + 0.0025 * (design.diff_ratio * self.ratios) ** 2
-        self.declutched_factor = 1.04 + 0.0025 * design.diff_ratio**2
+        self.coupled_factors = self.tables.coupled_factors
+        self.declutched_factor = self.tables.declutched_factor
 
     # ----------------------------------------------------------------- (90)
 
@@ -179,24 +195,27 @@ class LongitudinalChassis:
 
     # ----------------------------------------------------------------- resistances
 
+    def _road(self, which: int, mass_kg: ArrayLike, speed_m_s: ArrayLike) -> np.ndarray:
+        shape, (m, v) = _flat(mass_kg, speed_m_s)
+        out = np.empty(m.size)
+        kernel.road_loads_many(self.tables, which, m, v, out)
+        return out.reshape(shape)[()]
+
     def wheel_load_N(self, mass_kg: ArrayLike, speed_m_s: ArrayLike) -> np.ndarray:
         """Return ΣWi = m·g − Laero [N] (2) on a flat road (≥ 0)."""
-        v = np.asarray(speed_m_s, dtype=float)
-        lift = self.design.lift_N_s2_m2 * v * v  # (98)
-        return np.maximum(np.asarray(mass_kg, dtype=float) * self.design.gravity_m_s2 - lift, 0.0)
+        return self._road(0, mass_kg, speed_m_s)
 
     def rolling_resistance_N(self, mass_kg: ArrayLike, speed_m_s: ArrayLike) -> np.ndarray:
         """Return Rx = ϕ·ΣWi [N] (9), a magnitude (it opposes rolling)."""
-        return self.design.rolling_resistance * self.wheel_load_N(mass_kg, speed_m_s)  # (9)
+        return self._road(1, mass_kg, speed_m_s)
 
     def drag_N(self, speed_m_s: ArrayLike) -> np.ndarray:
         """Return Daero = ½ρ0·Cx·Sx·v² (96) plus the wing's induced drag (99) [N] (v ≥ 0)."""
-        v = np.asarray(speed_m_s, dtype=float)
-        return self.design.drag_N_s2_m2 * v * v  # (96) + (99)
+        return self._road(2, 0.0, speed_m_s)
 
     def road_load_N(self, mass_kg: ArrayLike, speed_m_s: ArrayLike) -> np.ndarray:
         """Return Rroad = Rx + Daero [N] (95) on a flat road at steady speed (v ≥ 0)."""
-        return self.rolling_resistance_N(mass_kg, speed_m_s) + self.drag_N(speed_m_s)
+        return self._road(3, mass_kg, speed_m_s)
 
     # ----------------------------------------------------------------- step (1)
 
@@ -221,39 +240,22 @@ class LongitudinalChassis:
         """
         if not dt_s > 0.0:
             raise ValueError(f"dt_s={dt_s!r} must be > 0")
-        v0 = np.maximum(np.asarray(speed_m_s, dtype=float), 0.0)
-        f = np.asarray(drive_force_N, dtype=float)
-        fb = np.maximum(np.asarray(brake_force_N, dtype=float), 0.0)
-        me = np.asarray(effective_mass_kg, dtype=float)
-        fr = self.rolling_resistance_N(mass_kg, v0)  # (9), load at the start of the step
-        c = self.design.drag_N_s2_m2
-        push = np.maximum(f, 0.0)
-        regen = np.maximum(-f, 0.0)
-        opposing = fb + fr + regen
-        # (1) with D = c·v0·v1 (linearly implicit drag)
-        v_free = (me * v0 + dt_s * (push - opposing)) / (me + dt_s * c * v0)
-        stopped = v_free <= 0.0
-        v1 = np.where(stopped, 0.0, v_free)
-        # the car stops inside the step: the Coulomb forces only do what stopping needs
-        safe = np.where(opposing > 0.0, opposing, 1.0)
-        lam = np.where(stopped & (opposing > 0.0), (push + me * v0 / dt_s) / safe, 1.0)
-        lam = np.clip(lam, 0.0, 1.0)
-        f_app = np.where(f >= 0.0, f, lam * f)
-        fb_app = lam * fb
-        fr_app = lam * fr
-        drag = c * v0 * v1  # (96) semi-implicit
-        work = 0.5 * (v0 + v1) * dt_s
+        shape, (v0, f, fb, m, me) = _flat(
+            speed_m_s, drive_force_N, brake_force_N, mass_kg, effective_mass_kg)
+        out = np.empty((12, v0.size))
+        kernel.longitudinal_many(self.tables, v0, f, fb, m, me, float(dt_s), out)
+        r = [row.reshape(shape) for row in out]
         return LongitudinalStep(
-            speed_m_s=v1,
-            accel_m_s2=(v1 - v0) / dt_s,
-            stopped=stopped,
-            drive_force_N=f_app,
-            brake_force_N=fb_app,
-            rolling_force_N=fr_app,
-            drag_force_N=drag,
-            drive_J=f_app * work,
-            brake_J=fb_app * work,
-            rolling_J=fr_app * work,
-            drag_J=drag * work,
-            kinetic_change_J=me * (v1 - v0) * 0.5 * (v0 + v1),
+            speed_m_s=r[0],
+            accel_m_s2=r[1],
+            stopped=r[2] > 0.5,
+            drive_force_N=r[3],
+            brake_force_N=r[4],
+            rolling_force_N=r[5],
+            drag_force_N=r[6],
+            drive_J=r[7],
+            brake_J=r[8],
+            rolling_J=r[9],
+            drag_J=r[10],
+            kinetic_change_J=r[11],
         )

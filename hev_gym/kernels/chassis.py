@@ -174,7 +174,7 @@ def longitudinal_many(lt: LongitudinalTables, speed_m_s: np.ndarray, drive_force
     for i in range(speed_m_s.size):
         r = longitudinal_step_detail(lt, speed_m_s[i], drive_force_N[i], brake_force_N[i],
                                      mass_kg[i], effective_mass_kg[i], dt_s)
-        out[0, i], out[1, i], out[2, i], out[3, i] = r[0], r[1], float(r[2]), r[3]
+        out[0, i], out[1, i], out[2, i], out[3, i] = r[0], r[1], 1.0 if r[2] else 0.0, r[3]
         out[4, i], out[5, i], out[6, i], out[7, i] = r[4], r[5], r[6], r[7]
         out[8, i], out[9, i], out[10, i], out[11, i] = r[8], r[9], r[10], r[11]
 
