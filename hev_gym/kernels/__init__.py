@@ -8,4 +8,10 @@ the single envs, the vector env, the DP and the design loop all call the same co
 Modules (imports go downward only; none loads gymnasium, mujoco or scipy):
 
 - ``jit``: the one decorator every kernel uses.
+- ``tire``: the tyre of §5.2: vertical force (18), the Bakker–Nyborg–Pacejka (1987)
+  magic formula with combined slip, load clamp and road friction, ∂Fx/∂κ, rolling
+  resistance (9); its per-design ``TireTables`` (peak slips, the chassis's factor table).
+- ``chassis``: aero (96)-(99); the 1-D road loads (2)(9)(96), effective mass (90) and
+  step (1); the point single-track step (4)(5); the MuJoCo chassis's forces and its
+  physics-step loop around the C ``mj_step``.
 """
