@@ -480,12 +480,16 @@ class DPProgress:
             print(f"DP {label}: solving (reference rollout, transitions, backward and forward "
                   "passes) ...", file=sys.stderr, flush=True)
 
-    def phase(self, name: str, stages: int = 0) -> None:
-        """Start a phase (``stages``: how many stages it will report)."""
+    def expect(self, stages: int) -> None:
+        """Set how many stages the backward passes will report in all."""
+        if self.bar is not None:
+            self.bar.total = int(stages)
+            self.bar.refresh()
+
+    def phase(self, name: str) -> None:
+        """Start a phase (its name is the bar's description)."""
         if self.bar is not None:
             self.bar.set_description(f"DP {self.label}: {name}", refresh=False)
-            if stages:
-                self.bar.total += stages
             self.bar.refresh()
 
     def advance(self, stages: int = 1) -> None:
@@ -611,6 +615,7 @@ def _solve_dp(
         raise ValueError(
             f"soc_final={soc_final!r} must lie in the SOC grid window [{grid[0]:.4f}, {grid[-1]:.4f}]"
         )
+    bar.expect(trace.n_steps * (1 + int(refine)) * (2 if zoom else 1))
     result = _solve_zoomed(env, trace, grid, splits, nodes, target, zoom, bar=bar)
     result.timings_s["reference"] = ref_s
     for i in range(int(refine)):
@@ -643,7 +648,11 @@ def _solve_zoomed(
     The zoom is kept only when its optimum stays off the zoomed window's edges.
     """
     result = _solve_on_trace(env, trace, grid, splits, nodes, soc_final, tr, bar)
-    if not zoom or not result.feasible:
+    if not zoom:
+        return result
+    if not result.feasible:
+        if bar is not None:
+            bar.advance(trace.n_steps)  # the zoomed pass is skipped
         return result
     battery = env.vehicle.battery
     traj = result.soc_trajectory
@@ -651,6 +660,8 @@ def _solve_zoomed(
     lo = max(grid[0], min(float(traj.min()), soc_final) - margin)
     hi = min(grid[-1], max(float(traj.max()), soc_final) + margin)
     if hi - lo >= 0.999 * (grid[-1] - grid[0]):
+        if bar is not None:
+            bar.advance(trace.n_steps)  # the zoomed pass is skipped
         return result
     fine = soc_grid_for(env.soc_init, grid.size, (lo, hi), battery, anchor=soc_final)
     zoomed = _solve_on_trace(env, trace, fine, splits, nodes, soc_final, result.transitions, bar)
@@ -679,7 +690,7 @@ def _solve_on_trace(
         tr = stage_transitions(vehicle, trace, nodes, splits)
     t1 = time.perf_counter()
     if bar is not None:
-        bar.phase(f"backward pass on {grid.size} SOC points", trace.n_steps)
+        bar.phase(f"backward pass on {grid.size} SOC points")
     a = _interp_matrix(nodes, grid)  # (n_grid, n_nodes)
     n, ng, big = trace.n_steps, grid.size, INFEASIBLE_COST_KG
     lo, step = grid[0], grid[1] - grid[0]
