@@ -65,7 +65,15 @@ from hev_gym.chassis.base import (
 )
 from hev_gym.chassis.model import CORNER_NAMES, build_mjcf, model_layout
 from hev_gym.kernels import chassis as kernel
-from hev_gym.kernels.chassis import MUJOCO_OUT, MUJOCO_OUT_SIZE, MujocoTables
+from hev_gym.kernels.chassis import (
+    M_AX,
+    M_MOVED,
+    MUJOCO_OUT,
+    MUJOCO_OUT_SIZE,
+    MUJOCO_STATE_SIZE,
+    MujocoTables,
+)
+from hev_gym.kernels.jit import FixedTypes
 
 DEFAULT_PHYSICS_DT_S = 0.002
 """MuJoCo step [s] (SPEC §2.9 suggests 2 ms)."""
@@ -106,6 +114,10 @@ _MJ_STEP = _load_mj_step()
 
 _N_ENERGY = 5
 """The first entries of the kernel accumulator are the energies (``MUJOCO_OUT``)."""
+
+_measure_kernel = FixedTypes(kernel.mujoco_measure)
+_substeps_kernel = FixedTypes(kernel.mujoco_substeps)
+_readout_kernel = FixedTypes(kernel.mujoco_readout)
 
 
 class MujocoChassis(Chassis):
@@ -171,6 +183,7 @@ class MujocoChassis(Chassis):
         )
         """The kernel's :class:`~hev_gym.kernels.chassis.MujocoTables`."""
         self._acc = np.zeros(MUJOCO_OUT_SIZE)  # energies, then loads and slips per wheel
+        self._readout = np.zeros(MUJOCO_STATE_SIZE)
         self._warnings0 = self.data.warning.number.copy()
         self._yaw_ref = 0.0
         self._rack = 0.0
@@ -219,16 +232,11 @@ class MujocoChassis(Chassis):
         d = self.data
         d.ctrl[0] = steer[0]
         d.ctrl[1] = steer[1]
-        v0 = d.qvel[0:3].tolist()
-        p0 = d.qpos[0:3].tolist()
         t0 = d.time
-        self._integrate(n, cmd.drive_torque_Nm, cmd.brake_torque_Nm)
-        self._check_health(t0, p0, n)
-        v1 = d.qvel[0:3].tolist()
-        dt = n * self.physics_dt_s
-        hx, hy = self._heading()
+        code = self._integrate(n, cmd.drive_torque_Nm, cmd.brake_torque_Nm)
+        self._check_health(t0, n, code)
         # mean acceleration of the CG over the step, along the body's heading
-        self._state = self._make_state(((v1[0] - v0[0]) * hx + (v1[1] - v0[1]) * hy) / dt)
+        self._state = self._make_state(float(self._acc[M_AX]), read=False)
         return self._state
 
     def floor_realtime_factor(self, seconds: float = 2.0) -> float:
@@ -257,78 +265,60 @@ class MujocoChassis(Chassis):
         self.model.body_mass[b] = sprung
         self.model.body_inertia[b] = self._sprung_inertia0 * ratio
 
-    def _heading(self) -> tuple[float, float]:
-        qw, qx, qy, qz = self.data.qpos[3:7].tolist()
-        hx = 1.0 - 2.0 * (qy * qy + qz * qz)
-        hy = 2.0 * (qx * qy + qw * qz)
-        n = math.hypot(hx, hy) or 1.0
-        return hx / n, hy / n
-
     def _measure(self) -> None:
         """Compute the wheel loads and slips of the current state (for reset)."""
-        kernel.mujoco_measure(self.tables, self.data.qpos, self.data.qvel, self._acc)
+        _measure_kernel(self.tables, self.data.qpos, self.data.qvel, self._acc)
 
-    def _integrate(self, n: int, drive: np.ndarray, brake: np.ndarray) -> None:
-        """Advance n physics steps with the tyre, aero and anti-roll forces (compiled)."""
+    def _integrate(self, n: int, drive: np.ndarray, brake: np.ndarray) -> int:
+        """Advance n physics steps with the tyre, aero and anti-roll forces (compiled).
+
+        Returns the kernel's code: 0, 1 (state not finite), 2 (a MuJoCo warning).
+        """
         m, d = self.model, self.data
-        code = kernel.mujoco_substeps(
-            _MJ_STEP, m._address, d._address, self.tables, d.qpos, d.qvel, d.xfrc_applied,
-            d.qfrc_applied, d.warning.number, self._warnings0, drive, brake, n, self._acc)
-        if code == 1:
-            self._health = "nan"  # _check_health names a MuJoCo warning if one came first
+        return _substeps_kernel(_MJ_STEP, m._address, d._address, self.tables, d.qpos, d.qvel,
+                                d.xfrc_applied, d.qfrc_applied, d.warning.number,
+                                self._warnings0, drive, brake, n, self._acc, self._yaw_ref,
+                                self._readout)
 
-    def _check_health(self, t0: float, p0: list[float], n: int) -> None:
+    def _check_health(self, t0: float, n: int, code: int) -> None:
         d = self.data
-        counts = d.warning.number.tolist()
-        before_counts = self._warnings0.tolist()
-        new = [k for k, (now, before) in enumerate(zip(counts, before_counts, strict=True))
-               if now > before]
-        if new and (self._health is None or self._health == "nan"):
+        if code == 2:
+            counts = d.warning.number.tolist()
+            new = [k for k, (now, before) in
+                   enumerate(zip(counts, self._warnings0.tolist(), strict=True)) if now > before]
             # several may fire in the step that failed; the state checks come first
             first = min(new, key=lambda k: _WARNING_PRIORITY.index(_WARNING_NAMES[k])
                         if _WARNING_NAMES[k] in _WARNING_PRIORITY else len(_WARNING_PRIORITY))
             self._health = f"mujoco warning {_WARNING_NAMES[first]}"
-        self._warnings0 = d.warning.number.copy()
-        qp = d.qpos.tolist()
-        if self._health is None and not math.isfinite(sum(qp) + sum(d.qvel.tolist())):
+            self._warnings0 = d.warning.number.copy()
+        elif code == 1:
             self._health = "nan"
-        if self._health is None:
+        else:
             # MuJoCo's reset would rewind time and move the car: check neither happened
             expected = t0 + n * self.physics_dt_s
-            moved = math.dist(p0, qp[0:3])
+            moved = float(self._acc[M_MOVED])
             if abs(d.time - expected) > 1e-6 or moved > 200.0 * n * self.physics_dt_s + 1.0:
                 self._health = "mujoco reset"
 
-    def _make_state(self, ax: float) -> ChassisState:
+    def _make_state(self, ax: float, read: bool = True) -> ChassisState:
+        """Return the state of the data (``read=False``: ``_integrate`` just read it)."""
         d = self.data
-        qp = d.qpos.tolist()
-        qv = d.qvel.tolist()
-        qw, qx, qy, qz = qp[3:7]
-        yaw = math.atan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
+        if read:
+            _readout_kernel(self.tables, d.qpos, d.qvel, self._yaw_ref, self._readout)
+        x, y, yaw, vx, vy, yaw_rate, speed, *wheels = self._readout.tolist()
         if math.isfinite(yaw):
-            # unwrap against the previous heading (the reset heading at first)
-            yaw = self._yaw_ref + math.remainder(yaw - self._yaw_ref, 2.0 * math.pi)
-            self._yaw_ref = yaw
-        c, s = math.cos(yaw), math.sin(yaw)
-        vx = qv[0] * c + qv[1] * s
-        vy = -qv[0] * s + qv[1] * c
-        # world yaw rate: z row of R times the local angular velocity
-        r20 = 2.0 * (qx * qz - qw * qy)
-        r21 = 2.0 * (qy * qz + qw * qx)
-        r22 = 1.0 - 2.0 * (qx * qx + qy * qy)
-        yaw_rate = r20 * qv[3] + r21 * qv[4] + r22 * qv[5]
+            self._yaw_ref = yaw  # unwrapped against the previous heading (reset's at first)
         wheel_speed, load, slip, angle, steer = wheel_arrays(
-            [qv[i] for i in self._spin_v] + self._acc[_N_ENERGY:].tolist()
-            + [qp[i] for i in self._steer_q])
+            wheels[:4] + self._acc[_N_ENERGY:M_AX].tolist() + wheels[4:6])
         return ChassisState(
-            x_m=qp[0],
-            y_m=qp[1],
+            x_m=x,
+            y_m=y,
             yaw_rad=yaw,
             vx_m_s=vx,
             vy_m_s=vy,
             yaw_rate_rad_s=yaw_rate,
             ax_m_s2=ax,
-            speed_m_s=math.hypot(vx, vy),
+            speed_m_s=speed,
             wheel_speed_rad_s=wheel_speed,
             wheel_load_N=load,
             slip_ratio=slip,

@@ -73,9 +73,12 @@ from hev_gym.kernels.chassis import (
     POINT_STATE,
     PointTables,
 )
+from hev_gym.kernels.jit import FixedTypes
 
 DEFAULT_PHYSICS_DT_S = 0.005
 """Point-chassis step [s] (SPEC §2.9: ≤ 5 ms)."""
+
+_point_step = FixedTypes(kernel.point_step)
 
 _ENERGY_NAMES = ("drive_J", "brake_J", "rolling_J", "aero_J", "tyre_slip_J")
 """``energy_J`` keys, in the order of the state's energy slots (P_DRIVE .. P_SLIP)."""
@@ -159,9 +162,9 @@ class PointChassis(Chassis):
         if begun is None:
             return self._state
         n, self._steer = begun
-        if not kernel.point_step(self.tables, self.flat_state, cmd.drive_torque_Nm,
-                                 cmd.brake_torque_Nm, self._steer[0], self._steer[1],
-                                 self._mass_kg, n):
+        if not _point_step(self.tables, self.flat_state, cmd.drive_torque_Nm,
+                           cmd.brake_torque_Nm, self._steer[0], self._steer[1],
+                           float(self._mass_kg), n):
             self._health = "nan"
         self._state = self._make_state()
         return self._state

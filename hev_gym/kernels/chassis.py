@@ -420,10 +420,17 @@ class MujocoTables(NamedTuple):
 
 
 MUJOCO_OUT = ("drive_J", "brake_J", "rolling_J", "aero_J", "tyre_slip_J",
-              "load_N[4]", "slip_ratio[4]", "slip_angle_rad[4]")
-"""Layout of the MuJoCo kernel's accumulator: energies since reset, then the last
-physics step's wheel loads, slip ratios and slip angles (FL, FR, RL, RR)."""
-MUJOCO_OUT_SIZE = 17
+              "load_N[4]", "slip_ratio[4]", "slip_angle_rad[4]", "ax_m_s2", "moved_m")
+"""Layout of the MuJoCo kernel's accumulator: energies since reset, the last physics
+step's wheel loads, slip ratios and slip angles (FL, FR, RL, RR), then over the last
+call the CG's mean acceleration along the heading and the distance it moved."""
+MUJOCO_OUT_SIZE = 19
+M_AX, M_MOVED = 17, 18
+
+MUJOCO_STATE = ("x_m", "y_m", "yaw_rad", "vx_m_s", "vy_m_s", "yaw_rate_rad_s", "speed_m_s",
+                "wheel_speed_rad_s[4]", "steer_angle_rad[2]")
+"""Layout of :func:`mujoco_readout`'s output (13 values)."""
+MUJOCO_STATE_SIZE = 13
 
 
 @jit
@@ -589,30 +596,41 @@ def mujoco_forces(mt: MujocoTables, qpos: np.ndarray, qvel: np.ndarray, drive_Nm
 
 
 @jit
+def _heading(qpos: np.ndarray):
+    """Return the unit (x, y) of the body's x axis on the road."""
+    qw, qx, qy, qz = qpos[3], qpos[4], qpos[5], qpos[6]
+    hx = 1.0 - 2.0 * (qy * qy + qz * qz)
+    hy = 2.0 * (qx * qy + qw * qz)
+    n = math.hypot(hx, hy)
+    if n == 0.0:
+        n = 1.0
+    return hx / n, hy / n
+
+
+@jit
 def mujoco_substeps(mj_step: Any, model_address: int, data_address: int, mt: MujocoTables,
                     qpos: np.ndarray, qvel: np.ndarray, xfrc: np.ndarray, qfrc: np.ndarray,
                     warnings: np.ndarray, warnings0: np.ndarray, drive_Nm: np.ndarray,
-                    brake_Nm: np.ndarray, n: int, acc: np.ndarray) -> int:
+                    brake_Nm: np.ndarray, n: int, acc: np.ndarray, yaw_ref: float,
+                    readout: np.ndarray) -> int:
     """Run n physics steps: forces (:func:`mujoco_forces`), then ``mj_step(m, d)``.
 
     The arrays are the mjData's own (qpos, qvel, xfrc_applied, qfrc_applied and the
-    warning counters). Returns 0, or 1 when the state is not finite before a step (no
-    step taken), or 2 when MuJoCo raised a warning (its step taken); either stops the
-    loop. A wheel that the friction holds is set to exactly zero spin after each step.
-    The energies of the steps are added to ``acc`` (``MUJOCO_OUT``).
+    warning counters). Returns 0; 1 when the state is not finite (before a step: no step
+    taken, or at the end); 2 when MuJoCo raised a warning (its step taken). 1 or 2 stop
+    the loop. A wheel that the friction holds is set to exactly zero spin after each
+    step. The energies of the steps are added to ``acc`` (``MUJOCO_OUT``), which also
+    receives the mean acceleration along the heading over n·dt and the distance moved;
+    ``readout`` receives :func:`mujoco_readout` of the final state.
     """
     sums = np.zeros(5)
     stick = np.zeros(4, dtype=np.bool_)
     acc[5:] = 0.0
+    vx0, vy0 = qvel[0], qvel[1]
+    px, py, pz = qpos[0], qpos[1], qpos[2]
     code = 0
     for _ in range(n):
-        total = 0.0
-        for v in qpos:
-            total += v
-        vel = 0.0
-        for v in qvel:
-            vel += v
-        if not math.isfinite(total + vel):
+        if not _finite(qpos, qvel):
             code = 1
             break
         stick[:] = False
@@ -631,4 +649,53 @@ def mujoco_substeps(mj_step: Any, model_address: int, data_address: int, mt: Muj
     dt = mt.physics_dt_s
     for k in range(5):
         acc[k] += sums[k] * dt
+    if code == 0 and not _finite(qpos, qvel):
+        code = 1
+    hx, hy = _heading(qpos)
+    acc[M_AX] = ((qvel[0] - vx0) * hx + (qvel[1] - vy0) * hy) / (n * dt)
+    acc[M_MOVED] = math.sqrt((qpos[0] - px) ** 2 + (qpos[1] - py) ** 2 + (qpos[2] - pz) ** 2)
+    mujoco_readout(mt, qpos, qvel, yaw_ref, readout)
     return code
+
+
+@jit
+def _finite(qpos: np.ndarray, qvel: np.ndarray) -> bool:
+    total = 0.0
+    for v in qpos:
+        total += v
+    vel = 0.0
+    for v in qvel:
+        vel += v
+    return math.isfinite(total + vel)
+
+
+@jit
+def mujoco_readout(mt: MujocoTables, qpos: np.ndarray, qvel: np.ndarray, yaw_ref: float,
+                   out: np.ndarray) -> None:
+    """Write the chassis state (``MUJOCO_STATE``) of qpos/qvel into ``out``.
+
+    The yaw is unwrapped against ``yaw_ref`` (the previous heading); vx, vy are the CG
+    velocity in the heading frame; the yaw rate is the world z component of ω.
+    """
+    qw, qx, qy, qz = qpos[3], qpos[4], qpos[5], qpos[6]
+    yaw = math.atan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
+    if math.isfinite(yaw):  # yaw_ref + the IEEE remainder of (yaw − yaw_ref) by 2π
+        tau = 2.0 * math.pi
+        d = np.fmod(yaw - yaw_ref, tau)
+        if d > 0.5 * tau:
+            d -= tau
+        elif d < -0.5 * tau:
+            d += tau
+        yaw = yaw_ref + d
+    c, s = math.cos(yaw), math.sin(yaw)
+    vx = qvel[0] * c + qvel[1] * s
+    vy = -qvel[0] * s + qvel[1] * c
+    r20 = 2.0 * (qx * qz - qw * qy)
+    r21 = 2.0 * (qy * qz + qw * qx)
+    r22 = 1.0 - 2.0 * (qx * qx + qy * qy)
+    out[0], out[1], out[2] = qpos[0], qpos[1], yaw
+    out[3], out[4], out[5] = vx, vy, r20 * qvel[3] + r21 * qvel[4] + r22 * qvel[5]
+    out[6] = math.hypot(vx, vy)
+    for i in range(4):
+        out[7 + i] = qvel[mt.spin_dof[i]]
+    out[11], out[12] = qpos[mt.steer_qpos[0]], qpos[mt.steer_qpos[1]]

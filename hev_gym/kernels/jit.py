@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numba
 
-__all__ = ["jit", "parallel_jit", "prange"]
+__all__ = ["FixedTypes", "compiled", "jit", "parallel_jit", "prange"]
 
 jit = numba.njit(cache=True, error_model="numpy")
 """``@jit`` compiles a scalar kernel."""
@@ -19,3 +19,34 @@ parallel_jit = numba.njit(cache=True, error_model="numpy", parallel=True)
 """``@parallel_jit`` compiles a batched kernel whose outer loop is ``prange`` over cars."""
 
 prange = numba.prange
+
+
+def compiled(kernel, *example_args):
+    """Return ``kernel``'s machine code for the types of ``example_args``, as a callable.
+
+    Calling it skips numba's per-call type dispatch, which costs microseconds for a
+    NamedTuple of tables (each call re-derives the tuple's type in Python); every later
+    call must pass arguments of exactly these types. Under ``NUMBA_DISABLE_JIT=1`` it is
+    ``kernel`` itself. The result cannot be pickled: keep it out of pickled state.
+    """
+    if not isinstance(kernel, numba.core.registry.CPUDispatcher):
+        return kernel
+    return kernel.compile(tuple(numba.typeof(a) for a in example_args))
+
+
+class FixedTypes:
+    """Call ``kernel`` through :func:`compiled` for the argument types of the first call.
+
+    For a wrapper that calls a kernel many times with the same argument types (a chassis
+    step: tables, state arrays, floats); keep it at module level, it cannot be pickled.
+    """
+
+    def __init__(self, kernel) -> None:
+        self.kernel = kernel
+        self._fn = None
+
+    def __call__(self, *args):
+        fn = self._fn
+        if fn is None:
+            fn = self._fn = compiled(self.kernel, *args)
+        return fn(*args)

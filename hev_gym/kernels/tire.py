@@ -125,11 +125,13 @@ def magic(bx: float, c: float, d: float, e: float) -> float:
 
 
 @jit
-def magic_slope(bx: float, c: float, d: float, e: float) -> float:
-    """Return dy/d(B·x) of :func:`magic` at B·x (times B gives dy/dx)."""
-    bphi = bx - e * (bx - math.atan(bx))
-    return d * math.cos(c * math.atan(bphi)) * c / (1.0 + bphi * bphi) * (
-        1.0 - e + e / (1.0 + bx * bx))
+def magic_slope(bx: float, c: float, d: float, e: float):
+    """Return (y, dy/d(B·x)) of :func:`magic` at B·x (times B gives dy/dx)."""
+    atan_bx = math.atan(bx)
+    bphi = bx - e * (bx - atan_bx)
+    angle = c * math.atan(bphi)
+    slope = d * math.cos(angle) * c / (1.0 + bphi * bphi) * (1.0 - e + e / (1.0 + bx * bx))
+    return d * math.sin(angle), slope
 
 
 @jit
@@ -258,16 +260,14 @@ def combined_slip(kappa: float, alpha_rad: float, co, with_aligning: bool, with_
     sy = alpha_rad / ap
     s = math.sqrt(sx * sx + sy * sy)
     if s < 1e-12:
-        return 0.0, 0.0, 0.0, 100.0 * bx * magic_slope(0.0, SHAPE_LONGITUDINAL, dx, ex)
+        return 0.0, 0.0, 0.0, 100.0 * bx * magic_slope(0.0, SHAPE_LONGITUDINAL, dx, ex)[1]
     wx = sx / s
     wy = sy / s
     # longitudinal at the effective slip s·κp (in %)
-    bxx = bx * (100.0 * s * kp)
-    fx0 = magic(bxx, SHAPE_LONGITUDINAL, dx, ex)
+    fx0, slope = magic_slope(bx * (100.0 * s * kp), SHAPE_LONGITUDINAL, dx, ex)
     fx = wx * fx0
     # ∂(wx·Fx0(s·κp))/∂κ: ∂wx/∂κ = wy²/(κp·s), ∂(s·κp)/∂κ = wx
-    dfx = wy * wy / (kp * s) * fx0 + wx * wx * 100.0 * bx * magic_slope(
-        bxx, SHAPE_LONGITUDINAL, dx, ex)
+    dfx = wy * wy / (kp * s) * fx0 + wx * wx * 100.0 * bx * slope
     # lateral and aligning at s·αp (in degrees)
     y = s * ap * _RAD_TO_DEG
     fy = wy * magic(by * y, SHAPE_LATERAL, dy, ey)
@@ -277,7 +277,7 @@ def combined_slip(kappa: float, alpha_rad: float, co, with_aligning: bool, with_
         fxp = magic(bxk, SHAPE_LONGITUDINAL, dx, ex)
         if abs(fx) > abs(fxp):
             fx = math.copysign(abs(fxp), kappa)
-            dfx = 100.0 * bx * magic_slope(bxk, SHAPE_LONGITUDINAL, dx, ex)
+            dfx = 100.0 * bx * magic_slope(bxk, SHAPE_LONGITUDINAL, dx, ex)[1]
         fyp = magic(by * (alpha_rad * _RAD_TO_DEG), SHAPE_LATERAL, dy, ey)
         if abs(fy) > abs(fyp):
             fy = math.copysign(abs(fyp), alpha_rad)
