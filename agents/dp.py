@@ -21,9 +21,9 @@ How the problem is posed on HEVCycle-v0
   follower's PI loop absorbs them; the replay test bounds their effect (< 1 % fuel).
   A split that would deliver less than the demand (both paths saturated, worse than the best
   split) would change the speed profile and is treated as infeasible.
-* The stage cost (fuel [kg]) and the SOC change come from :func:`hev_gym.powertrain.solve`
-  and :func:`~hev_gym.powertrain.path_limits` — the env's own functions — vectorised over
-  (sub-steps × SOC nodes × splits), with the demanded torque turned back into the pedal
+* The stage cost (fuel [kg]) and the SOC change come from the env's own powertrain kernel,
+  run over (sub-steps × SOC nodes × splits) by :func:`hev_gym.kernels.dp.stage_transitions`
+  (the backward and forward passes are compiled too), with the demanded torque turned back into the pedal
   k = C*/(Ce,Max + Ct,Max) at each SOC (what the follower would press there).
 * Speed: the transitions are evaluated at ``transition_nodes`` SOC nodes spanning the grid
   window and interpolated linearly in SOC onto the grid (the SOC enters only through the
@@ -51,8 +51,10 @@ import numpy as np
 from tqdm import tqdm
 
 from hev_gym.envs.cycle import CycleBatch, HEVCycleEnv
+from hev_gym.kernels import dp as kdp
 from hev_gym.kernels.cycle import LOG_FIELDS
-from hev_gym.powertrain import path_limits, solve, traction_split
+from hev_gym.kernels.tables import powertrain_tables
+from hev_gym.powertrain import solve
 
 INFEASIBLE_COST_KG = 1.0e3
 """The finite "infinite" cost [kg of fuel]: 1000× the fuel of any standard cycle (≈ 1 kg
@@ -242,117 +244,23 @@ def stage_transitions(
     vehicle: Any, trace: ExogenousTrace, soc_nodes: np.ndarray, splits: np.ndarray
 ) -> Transitions:
     """Return the fuel [kg] and SOC change of every env step from every SOC node with every
-    split, through the env's :func:`path_limits` and :func:`solve` (vectorised)."""
-    nodes = np.asarray(soc_nodes, dtype=float)
-    u = np.asarray(splits, dtype=float)
-    n, m = trace.n_steps, trace.n_inner
-    kn, ku = nodes.size, u.size
-    dt = trace.inner_dt_s
-    gear = trace.gear.reshape(-1)
-    w = trace.wheel_speed_rad_s.reshape(-1)
-    demand = trace.demand_Nm.reshape(-1)
-    kb = trace.brake_pedal.reshape(-1)
-    ns = gear.size
-    # battery read at the step's starting SOC (the node) in each of its sub-steps
-    # path_limits wants every argument at the full shape
-    g2 = np.broadcast_to(gear[:, None], (ns, kn))
-    w2 = np.broadcast_to(w[:, None], (ns, kn))
-    s2 = np.broadcast_to(nodes[None, :], (ns, kn))
-    lim = tuple(np.broadcast_to(x, (ns, kn)) for x in path_limits(vehicle, g2, w2, s2, dt))
-    ct_max, ce_max = lim[0], lim[1]
-    full = np.maximum(ct_max + ce_max, 1e-9)
-    dem2 = np.broadcast_to(demand[:, None], (ns, kn))
-    cpl2 = np.broadcast_to(trace.coupling_Nm.reshape(-1)[:, None], (ns, kn))
-    k_dec = np.where(kb[:, None] > 0.0, 0.0, np.clip(dem2 / full, 0.0, 1.0))
-    available = lim[6]
-    # the split matters only where the engine can run and torque is asked for
-    relevant = np.any(((k_dec > 0.0) | (cpl2 > 0.0)) & available, axis=1)
-    fuel = np.empty((ns, kn, ku))
-    dsoc = np.empty((ns, kn, ku))
-    short = np.zeros((ns, kn, ku), dtype=bool)
-    kb2 = np.broadcast_to(kb[:, None], (ns, kn))
-    for mask, n_u in ((relevant, ku), (~relevant, 1)):
-        if not np.any(mask):
-            continue
-        shape = (int(mask.sum()), kn, n_u)
+    split, through the powertrain kernel (:func:`hev_gym.kernels.dp.stage_transitions`)."""
+    nodes = np.ascontiguousarray(np.asarray(soc_nodes, dtype=float))
+    u = np.ascontiguousarray(np.asarray(splits, dtype=float))
+    shape = (trace.n_steps, nodes.size, u.size)
+    fuel = np.empty(shape)
+    dsoc = np.empty(shape)
+    infeasible = np.empty(shape, dtype=np.bool_)
 
-        def full3(x, mask=mask, shape=shape):
-            return np.broadcast_to(x[mask][:, :, None], shape)
+    def c(x: np.ndarray, dtype=np.float64) -> np.ndarray:
+        return np.ascontiguousarray(x, dtype=dtype)
 
-        soc = full3(s2)
-        args = dict(
-            gear=full3(g2),
-            wheel_speed_rad_s=full3(w2),
-            brake_pedal=full3(kb2),
-            split=np.broadcast_to(u[:n_u], shape),
-            soc=soc,
-            dt_s=dt,
-            limits=tuple(full3(x) for x in lim),
-        )
-        braking = full3(kb2) > 0.0
-        pedal_range = full3(full)
-        dem_dec, cpl = full3(dem2), full3(cpl2)
-
-        def pedal_for(dem, braking=braking, pedal_range=pedal_range):
-            return np.where(braking, 0.0, np.clip(dem / pedal_range, 0.0, 1.0))
-
-        # (90): an engaged engine adds its driveline inertia, so the axle must give the
-        # coupling torque on top; which splits engage it: the Fig. 18 saturation of solve
-        engaged = _engine_engaged(vehicle, pedal_for(dem_dec), args["split"], args["limits"])
-        dem = np.maximum(dem_dec + np.where(engaged & ~braking, cpl, 0.0), 0.0)
-        k = pedal_for(dem)
-        f = solve(vehicle, throttle_pedal=k, **args)
-        dem = np.maximum(dem_dec + np.where(f.engine_on, cpl, 0.0), 0.0)
-        fr = np.array(np.broadcast_to(f.fuel_rate_kg_s, shape))
-        sn = np.array(np.broadcast_to(f.soc_next, shape))
-        ax = np.array(np.broadcast_to(f.axle_torque_Nm, shape))
-        neg = np.flatnonzero(u[:n_u] < 0.0)
-        if neg.size:
-            # a charging split (u < 0) puts (1 − ηdiff²)·|u|·Cw more on the axle than asked
-            # (the generating torque passes the differential the other way, (93)(94)): the
-            # follower eases off to hold the trace, so press the pedal that delivers C*
-            # (one secant step; the axle torque is linear in k until a path saturates)
-            sub = {key: (val[..., neg] if key != "limits" else tuple(x[..., neg] for x in val))
-                   for key, val in args.items() if key != "dt_s"}
-            k0 = k[..., neg]
-            dn = dem[..., neg]
-            a0 = ax[..., neg]
-            k1 = np.where(a0 > 1e-9, np.clip(k0 * dn / np.where(a0 > 1e-9, a0, 1.0), 0.0, 1.0), k0)
-            f1 = solve(vehicle, throttle_pedal=k1, dt_s=dt, **sub)
-            fr[..., neg] = f1.fuel_rate_kg_s
-            sn[..., neg] = f1.soc_next
-            ax[..., neg] = f1.axle_torque_Nm
-        fuel[mask] = fr * dt
-        dsoc[mask] = sn - soc
-        gap = dem - ax
-        tol = SHORTFALL_TOL_NM + SHORTFALL_REL_TOL * np.abs(dem)
-        short[mask] = gap > np.maximum(gap.min(axis=2, keepdims=True), 0.0) + tol
-    fuel = fuel.reshape(n, m, kn, ku).sum(axis=1)
-    dsoc = dsoc.reshape(n, m, kn, ku).sum(axis=1)
-    return Transitions(nodes, fuel, dsoc, short.reshape(n, m, kn, ku).any(axis=1))
-
-
-def _engine_engaged(vehicle: Any, throttle_pedal: np.ndarray, split: np.ndarray,
-                    limits: tuple) -> np.ndarray:
-    """Return whether :func:`solve` would run the engine in traction at this pedal and split:
-    the thermal path's share of its own Fig. 18 saturation, without the rest of the step."""
-    eta_diff = vehicle.design.differential.efficiency
-    _, _, ct = traction_split(eta_diff, throttle_pedal, np.clip(split, -1.0, 1.0), limits)
-    return (ct > 1e-9) & limits[6]
-
-
-def _interp_matrix(nodes: np.ndarray, x: np.ndarray) -> np.ndarray:
-    """Return the (x.size, nodes.size) matrix of linear interpolation weights (clamped)."""
-    x = np.clip(np.asarray(x, dtype=float), nodes[0], nodes[-1])
-    if nodes.size == 1:
-        return np.ones((x.size, 1))
-    j = np.clip(np.searchsorted(nodes, x, side="right") - 1, 0, nodes.size - 2)
-    frac = (x - nodes[j]) / (nodes[j + 1] - nodes[j])
-    a = np.zeros((x.size, nodes.size))
-    rows = np.arange(x.size)
-    a[rows, j] = 1.0 - frac
-    a[rows, j + 1] += frac
-    return a
+    kdp.stage_transitions(
+        powertrain_tables(vehicle), c(trace.gear, np.int64), c(trace.wheel_speed_rad_s),
+        c(trace.demand_Nm), c(trace.coupling_Nm), c(trace.brake_pedal), nodes, u,
+        float(trace.inner_dt_s), SHORTFALL_TOL_NM, SHORTFALL_REL_TOL, fuel, dsoc, infeasible,
+    )
+    return Transitions(nodes, fuel, dsoc, infeasible)
 
 
 # -- the solver ------------------------------------------------------------------------
@@ -691,59 +599,25 @@ def _solve_on_trace(
     t1 = time.perf_counter()
     if bar is not None:
         bar.phase(f"backward pass on {grid.size} SOC points")
-    a = _interp_matrix(nodes, grid)  # (n_grid, n_nodes)
-    n, ng, big = trace.n_steps, grid.size, INFEASIBLE_COST_KG
+    n, big = trace.n_steps, INFEASIBLE_COST_KG
     lo, step = grid[0], grid[1] - grid[0]
     # terminal constraint SOC_end = soc_final as an exact L1 penalty
-    j_next = np.minimum(TERMINAL_PENALTY_KG_PER_SOC * np.abs(grid - soc_final), big)
-    cost_to_go = np.empty((n + 1, ng))
-    cost_to_go[n] = j_next
-
-    def interp_j(j_table: np.ndarray, s: np.ndarray) -> np.ndarray:
-        x = (s - lo) / step
-        outside = (x < -1e-9) | (x > ng - 1 + 1e-9)
-        xi = np.clip(x, 0.0, ng - 1)
-        k0 = xi.astype(np.intp)
-        np.minimum(k0, ng - 2, out=k0)
-        f = xi - k0
-        v = j_table[k0] * (1.0 - f)
-        v += j_table[k0 + 1] * f
-        v[outside] = big
-        return v
-
-    infeasible = tr.infeasible.astype(float)
-    for t in range(n - 1, -1, -1):
-        fuel = a @ tr.fuel_kg[t]  # (n_grid, n_splits)
-        s_next = grid[:, None] + a @ tr.dsoc[t]
-        q = fuel + interp_j(j_next, s_next)
-        q = np.where(a @ infeasible[t] > 0.0, big + fuel, q)
-        j_next = np.minimum(q.min(axis=1), big)
-        cost_to_go[t] = j_next
-        if bar is not None and t % PROGRESS_EVERY_STAGES == 0:
-            bar.advance(min(PROGRESS_EVERY_STAGES, n - t))
+    terminal = np.minimum(TERMINAL_PENALTY_KG_PER_SOC * np.abs(grid - soc_final), big)
+    cost_to_go = kdp.backward_pass(nodes, grid, tr.fuel_kg, tr.dsoc, tr.infeasible, terminal, big)
+    if bar is not None:
+        bar.advance(n)
     t2 = time.perf_counter()
     if bar is not None:
         bar.phase("forward pass")
     # forward pass at the actual SOC
-    schedule = np.empty(n)
+    index = np.empty(n, dtype=np.int64)
     soc_traj = np.empty(n + 1)
-    soc_traj[0] = soc = soc0
-    total = 0.0
-    for t in range(n):
-        w = _interp_matrix(nodes, np.array([soc]))[0]
-        fuel = w @ tr.fuel_kg[t]
-        s_next = soc + w @ tr.dsoc[t]
-        q = fuel + interp_j(cost_to_go[t + 1], s_next)
-        q = np.where(w @ tr.infeasible[t].astype(float) > 0.0, big + fuel, q)
-        best = np.flatnonzero(q <= q.min() + 1e-15)
-        m = int(best[-1])  # ties (the split does not matter): closest to pure electric
-        schedule[t] = splits[m]
-        total += float(fuel[m])
-        soc = float(s_next[m])
-        soc_traj[t + 1] = soc
+    total = float(kdp.forward_pass(nodes, grid, tr.fuel_kg, tr.dsoc, tr.infeasible, cost_to_go,
+                                   float(soc0), big, index, soc_traj))
+    schedule = np.asarray(splits, dtype=float)[index]
     t3 = time.perf_counter()
     feasible_entries = cost_to_go < big * (1.0 - 1e-9)
-    j0 = float(interp_j(cost_to_go[0], np.array([soc0]))[0])  # SOC_init may be off-node
+    j0 = float(kdp.cost_at(cost_to_go[0], float(soc0), lo, step, big))  # SOC_init may be off-node
     return DPResult(
         fuel_kg=total,
         split_schedule=schedule,

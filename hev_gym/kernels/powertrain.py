@@ -99,20 +99,22 @@ TIE_KG_S = 1e-15
 
 @jit
 def locate(nodes: np.ndarray, q: float) -> tuple[int, float]:
-    """Return (cell, fraction) of ``q`` on a strictly increasing axis, clamped to it."""
+    """Return (cell, fraction) of ``q`` on a strictly increasing axis, clamped to it.
+
+    The cell i has nodes[i] <= q < nodes[i + 1] (the top cell at the last node). It is
+    guessed from the mean spacing and walked to (one comparison on an even axis).
+    """
     n = nodes.shape[0]
     qc = nodes[0] if q < nodes[0] else q
     qc = nodes[n - 1] if qc > nodes[n - 1] else qc
-    lo = 0
-    hi = n
-    while lo < hi:  # bisect_right
-        mid = (lo + hi) >> 1
-        if qc < nodes[mid]:
-            hi = mid
-        else:
-            lo = mid + 1
-    i = lo - 1
+    if qc != qc:  # NaN
+        return 0, qc
+    i = int((qc - nodes[0]) / (nodes[n - 1] - nodes[0]) * (n - 1))
     i = 0 if i < 0 else (n - 2 if i > n - 2 else i)
+    while i > 0 and qc < nodes[i]:
+        i -= 1
+    while i < n - 2 and qc >= nodes[i + 1]:
+        i += 1
     return i, (qc - nodes[i]) / (nodes[i + 1] - nodes[i])
 
 
@@ -186,19 +188,49 @@ def motor_max_torque_Nm(tb: PowertrainTables, w_sh: float) -> float:
 
 
 @jit
+def _motor_torque_at_power(
+    tb: PowertrainTables, w: float, tmax: float, i: int, tx: float, low: float, j0: int,
+    target: float,
+) -> float:
+    """Return the motor torque [N·m] whose AC power (torque·ω + losses) is ``target`` on
+    the rising branch: the running maximum of the power from its minimum ``low`` (at
+    fraction node ``j0``), inverted linearly; held at the branch's ends."""
+    fr = tb.motor_fraction
+    loss = tb.motor_loss_W
+    t0 = fr[j0] * tmax
+    if target < low:
+        return t0
+    omtx = 1 - tx
+    run = low
+    q_prev = low
+    t_prev = t0
+    for j in range(j0 + 1, fr.shape[0]):
+        p = fr[j] * tmax * w + (loss[i, j] * omtx + loss[i + 1, j] * tx)
+        run = p if p > run else run
+        t = fr[j] * tmax
+        if run > target:
+            a = (target - q_prev) / (run - q_prev) if run > q_prev else 0.0
+            a = 0.0 if a < 0.0 else (1.0 if a > 1.0 else a)
+            return t_prev + a * (t - t_prev)
+        q_prev = run
+        t_prev = t
+    return fr[fr.shape[0] - 1] * tmax
+
+
+@jit
 def _motor_limits_Nm(
-    tb: PowertrainTables, w: float, tmax: float, i: int, tx: float, p_bus_min: float, p_bus_max: float
+    tb: PowertrainTables, w: float, tmax: float, i: int, tx: float, p_bus_min: float,
+    p_bus_max: float,
 ) -> tuple[float, float]:
     """Return (t_lo, t_hi): the motor torques [N·m] whose bus power (57) meets the
     battery-side limits, on the branch where bus power rises with torque, inside the
     envelope; the loss map is read at its fraction nodes blended to the located speed."""
     fr = tb.motor_fraction
     loss = tb.motor_loss_W
-    n = fr.shape[0]
     omtx = 1 - tx
     low = math.inf
     j0 = 0
-    for j in range(n):
+    for j in range(fr.shape[0]):
         p = fr[j] * tmax * w + (loss[i, j] * omtx + loss[i + 1, j] * tx)
         if p < low:
             low = p
@@ -206,44 +238,9 @@ def _motor_limits_Nm(
     eta = tb.vsi_efficiency
     target_hi = p_bus_max * eta if p_bus_max >= 0.0 else p_bus_max / eta  # (57)
     target_lo = p_bus_min * eta if p_bus_min >= 0.0 else p_bus_min / eta
-    t0 = fr[j0] * tmax
-    t_first = t0
-    # walk the non-decreasing sequence (flat at its minimum before j0, running max after)
-    q_prev = low
-    t_prev = t0
-    t_hi = math.nan
-    t_lo = math.nan
-    run = low
-    for j in range(n):
-        if j < j0:
-            q = low
-            t = t0
-        else:
-            p = fr[j] * tmax * w + (loss[i, j] * omtx + loss[i + 1, j] * tx)
-            run = p if p > run else run
-            q = run
-            t = fr[j] * tmax
-        if math.isnan(t_hi) and q > target_hi:
-            if j == 0:
-                t_hi = t_first
-            else:
-                a = (target_hi - q_prev) / (q - q_prev) if q > q_prev else 0.0
-                a = 0.0 if a < 0.0 else (1.0 if a > 1.0 else a)
-                t_hi = t_prev + a * (t - t_prev)
-        if math.isnan(t_lo) and q > target_lo:
-            if j == 0:
-                t_lo = t_first
-            else:
-                a = (target_lo - q_prev) / (q - q_prev) if q > q_prev else 0.0
-                a = 0.0 if a < 0.0 else (1.0 if a > 1.0 else a)
-                t_lo = t_prev + a * (t - t_prev)
-        q_prev = q
-        t_prev = t
-    t_last = fr[n - 1] * tmax
-    if math.isnan(t_hi):
-        t_hi = t_last
-    if math.isnan(t_lo):
-        t_lo = t_last
+    t_hi = _motor_torque_at_power(tb, w, tmax, i, tx, low, j0, target_hi)
+    t_lo = _motor_torque_at_power(tb, w, tmax, i, tx, low, j0, target_lo)
+    t_first = fr[j0] * tmax
     t_lo = t_lo if t_lo <= t_hi else t_hi
     span = 1e-9 * tmax
     t_hi = t_hi - span

@@ -12,7 +12,6 @@ from agents.dp import (
     INFEASIBLE_COST_KG,
     TERMINAL_PENALTY_KG_PER_SOC,
     DPPolicy,
-    _interp_matrix,
     record_exogenous,
     soc_grid_for,
     solve_dp,
@@ -28,6 +27,21 @@ T_S = np.arange(0.0, 161.0)
 V_M_S = np.interp(T_S, [0, 5, 25, 60, 80, 110, 135, 150, 160], [0, 0, 14, 14, 22, 22, 0, 0, 0])
 SHORT = {"cycle": (T_S, V_M_S)}
 WINDOW = (0.59, 0.61)
+
+
+def _interp_matrix(nodes: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """Return the (x.size, nodes.size) matrix of linear interpolation weights (clamped)."""
+    x = np.clip(np.asarray(x, dtype=float), nodes[0], nodes[-1])
+    if nodes.size == 1:
+        return np.ones((x.size, 1))
+    j = np.clip(np.searchsorted(nodes, x, side="right") - 1, 0, nodes.size - 2)
+    frac = (x - nodes[j]) / (nodes[j + 1] - nodes[j])
+    a = np.zeros((x.size, nodes.size))
+    rows = np.arange(x.size)
+    a[rows, j] = 1.0 - frac
+    a[rows, j + 1] += frac
+    return a
+
 
 
 @pytest.fixture(scope="module")
