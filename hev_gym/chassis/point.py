@@ -16,9 +16,9 @@ equilibrium (4)(5):
 with ax the longitudinal acceleration of the previous physics step and Maero = −pitch
 moment of ``Aero.forces`` (the thesis counts nose-up > 0). Each axle's force is twice
 the Bakker combined-slip force of one tyre at Wi/2 (``tire.py``, evaluated by the tyre
-kernel ``hev_gym.kernels.tire``): no roll and no lateral load transfer. The aligning torque loads the
-steering rather than the body and is left out of the yaw balance (< 3 % of the lateral
-forces' yaw moment); the pure-slip cap of ``Tire.combined_forces`` is left out too (it
+kernel ``hev_gym.kernels.tire``): no roll and no lateral load transfer. The aligning
+torque loads the steering rather than the body and is left out of the yaw balance (< 3 %
+of the lateral forces' yaw moment); the pure-slip cap of ``Tire.combined_forces`` is left out too (it
 changes the forces by < 2e-4, ``tire.py``). Aerodynamics (96)-(99) and rolling
 resistance (9) as in the MuJoCo chassis.
 
