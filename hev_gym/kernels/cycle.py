@@ -10,7 +10,7 @@ One env step of a car of ``HEVCycle-v0`` is ``n_inner`` sub-steps of ``dt``:
    sub-step's predicted mean wheel speed v + ½·a·Δt (the chassis's work is F·v̄·Δt, so a
    powertrain read at the start speed would deliver less power than the chassis absorbs:
    an O(Δt) audit error; the predictor makes it O(Δt²));
-4. the 1-D chassis (1) with the effective mass (90) of the engaged gear (the ETM's alone
+4. the 1-D chassis (1) (:func:`hev_gym.kernels.chassis.longitudinal_step`) with the effective mass (90) of the engaged gear (the ETM's alone
    when the engine is declutched), linearly implicit drag and Coulomb brakes and rolling
    resistance that only do what stopping needs;
 5. the energy audit's bookings (SPEC §9).
@@ -31,6 +31,7 @@ from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 
+from hev_gym.kernels import chassis as kch
 from hev_gym.kernels import powertrain as pk
 from hev_gym.kernels.jit import jit, parallel_jit, prange
 
@@ -141,14 +142,14 @@ class CycleTables(NamedTuple):
     """What the cycle kernels read beside the powertrain tables (units in the names)."""
 
     wheel_radius_m: float
+    # the 1-D chassis (``kernels.chassis.LongitudinalTables``, flat: a parallel kernel
+    # takes no nested tables): road loads (2)(9)(96) and effective mass (90)
     rolling_resistance: float
     drag_N_s2_m2: float
     lift_N_s2_m2: float
     gravity_m_s2: float
-    coupled_mass_factors: np.ndarray
-    """me/m of (90) per gear with the engine clutched in."""
-    declutched_mass_factor: float
-    """me/m of (90) with the engine declutched (the motor shaft alone)."""
+    coupled_factors: np.ndarray
+    declutched_factor: float
     empty_mass_kg: float
     fuel_initial_kg: float
     follower_kp_per_s: float
@@ -185,16 +186,12 @@ def interp(xs: np.ndarray, ys: np.ndarray, x: float) -> float:
 
 
 @jit
-def rolling_resistance_N(ct: CycleTables, mass_kg: float, speed_m_s: float) -> float:
-    """Return Rx = ϕ·ΣWi [N] (9) with ΣWi = m·g − Laero (2)(98) ≥ 0 on a flat road."""
-    load = mass_kg * ct.gravity_m_s2 - ct.lift_N_s2_m2 * speed_m_s * speed_m_s
-    return ct.rolling_resistance * (load if load > 0.0 else 0.0)
-
-
-@jit
-def drag_N(ct: CycleTables, speed_m_s: float) -> float:
-    """Return Daero = ½ρ0·Cx·Sx·v² (96) plus the wing's induced drag (99) [N]."""
-    return ct.drag_N_s2_m2 * speed_m_s * speed_m_s
+def longitudinal(ct: CycleTables) -> kch.LongitudinalTables:
+    """Return the 1-D chassis tables held in the cycle tables."""
+    return kch.LongitudinalTables(
+        ct.rolling_resistance, ct.drag_N_s2_m2, ct.lift_N_s2_m2, ct.gravity_m_s2,
+        ct.coupled_factors, ct.declutched_factor,
+    )
 
 
 @jit
@@ -202,40 +199,6 @@ def mass_kg(ct: CycleTables, fuel_used_kg: float) -> float:
     """Return the vehicle mass with the fuel left [kg] (85)."""
     left = ct.fuel_initial_kg - fuel_used_kg
     return ct.empty_mass_kg + (left if left > 0.0 else 0.0)
-
-
-@jit
-def longitudinal_step(
-    ct: CycleTables, speed_m_s: float, drive_force_N: float, brake_force_N: float,
-    mass: float, effective_mass_kg: float, dt: float,
-) -> tuple[float, float, float, float, float, float]:
-    """Return (v1, a, drive work, brake work, rolling work, drag work) [m/s, m/s², J] of
-    one semi-implicit step of (1): me·dv/dt = F − Fb − Rx − D with D = c·v0·v1.
-
-    The Coulomb forces (friction brakes, rolling resistance (9), a regenerating axle)
-    only do what stopping needs when the car stops inside the step.
-    """
-    v0 = speed_m_s if speed_m_s > 0.0 else 0.0
-    f = drive_force_N
-    fb = brake_force_N if brake_force_N > 0.0 else 0.0
-    me = effective_mass_kg
-    fr = rolling_resistance_N(ct, mass, v0)  # (9), the load at the start of the step
-    c = ct.drag_N_s2_m2
-    push = f if f > 0.0 else 0.0
-    regen = -f if f < 0.0 else 0.0
-    opposing = fb + fr + regen
-    v_free = (me * v0 + dt * (push - opposing)) / (me + dt * c * v0)
-    lam = 1.0
-    if v_free <= 0.0:
-        v1 = 0.0
-        if opposing > 0.0:
-            lam = (push + me * v0 / dt) / opposing
-            lam = 0.0 if lam < 0.0 else (1.0 if lam > 1.0 else lam)
-    else:
-        v1 = v_free
-    f_app = f if f >= 0.0 else lam * f
-    work = 0.5 * (v0 + v1) * dt
-    return v1, (v1 - v0) / dt, f_app * work, lam * fb * work, lam * fr * work, c * v0 * v1 * work
 
 
 @jit
@@ -258,7 +221,8 @@ def follower_pedal(
     err = target - v
     accel = (target_next - target) / horizon_s
     moving = v > still or target_next > still
-    road = rolling_resistance_N(ct, mass, v) + drag_N(ct, v) if moving else 0.0
+    lt = longitudinal(ct)
+    road = kch.road_rolling(lt, mass, v) + kch.aero_drag(lt.drag_N_s2_m2, v) if moving else 0.0
     me = effective_mass_kg
     force = me * accel + road
     force = force + me * (ct.follower_kp_per_s * err + ct.follower_ki_per_s2 * integral_m)
@@ -353,12 +317,13 @@ def _sub_step(
     pk.solve_at_limits(pt, lim, gear, w, k, kb, u, soc, dt, flows)
     # (90) in the engaged gear; the ETM alone when the engine is declutched
     on = flows[pk.F_ENGINE_ON] > 0.0
-    me = (ct.coupled_mass_factors[gear - 1] if on else ct.declutched_mass_factor) * mass
+    lt = longitudinal(ct)
+    me = (lt.coupled_factors[gear - 1] if on else lt.declutched_factor) * mass
     E[c, E_DRIVELINE_INERTIA] += 0.5 * (me - S[c, S_ME]) * v * v
     friction_Nm = 2.0 * (flows[pk.F_FRONT_BRAKE] + flows[pk.F_REAR_BRAKE])
     re = ct.wheel_radius_m
-    v1, a1, drive_J, brake_J, rolling_J, drag_J = longitudinal_step(
-        ct, v, flows[pk.F_AXLE_TORQUE] / re, friction_Nm / re, mass, me, dt
+    v1, a1, drive_J, brake_J, rolling_J, drag_J = kch.longitudinal_step(
+        lt, v, flows[pk.F_AXLE_TORQUE] / re, friction_Nm / re, mass, me, dt
     )
     if log.shape[1] > 0:
         log[c, i_log, 0] = w
@@ -506,7 +471,7 @@ def reset_cars(
     """Put the cars where ``mask`` is True at the start of the cycle: gear 1, speed v*(0),
     full tank, SOC ``soc_init``, s = ``s_init``, energies 0, the limits of that state."""
     v0 = interp(ct.cycle_time_s, ct.cycle_speed_m_s, 0.0)
-    me0 = ct.declutched_mass_factor * mass_kg(ct, 0.0)
+    me0 = ct.declutched_factor * mass_kg(ct, 0.0)
     for c in range(S.shape[0]):
         if not mask[c]:
             continue
@@ -532,15 +497,9 @@ def reset_cars(
 def cycle_tables(vehicle, cycle, chassis, follower, max_brake_torque_Nm: float) -> CycleTables:
     """Return the :class:`CycleTables` of a built vehicle on a drive cycle, from its 1-D
     chassis (``LongitudinalChassis``) and follower (``CycleFollower``)."""
-    d = chassis.design
     return CycleTables(
         wheel_radius_m=float(chassis.wheel_radius_m),
-        rolling_resistance=float(d.rolling_resistance),
-        drag_N_s2_m2=float(d.drag_N_s2_m2),
-        lift_N_s2_m2=float(d.lift_N_s2_m2),
-        gravity_m_s2=float(d.gravity_m_s2),
-        coupled_mass_factors=np.ascontiguousarray(chassis.coupled_factors, dtype=np.float64),
-        declutched_mass_factor=float(chassis.declutched_factor),
+        **kch.longitudinal_tables(chassis.design)._asdict(),
         empty_mass_kg=float(vehicle.mass_without_fuel_kg),
         fuel_initial_kg=float(vehicle.fuel_tank.initial_mass_kg),
         follower_kp_per_s=float(follower.kp_per_s),
