@@ -107,7 +107,8 @@ def road_rolling(lt: LongitudinalTables, mass_kg: float, speed_m_s: float) -> fl
 @jit
 def longitudinal_step_detail(lt: LongitudinalTables, speed_m_s: float, drive_force_N: float,
                              brake_force_N: float, mass_kg: float, effective_mass_kg: float,
-                             dt_s: float):
+                             dt_s: float) -> tuple[float, float, bool, float, float, float,
+                                                   float, float, float, float, float, float]:
     """Return one step of (1) as (v1, accel, stopped, drive_force_N, brake_force_N,
     rolling_force_N, drag_force_N, drive_J, brake_J, rolling_J, drag_J, kinetic_change_J).
 
@@ -143,7 +144,7 @@ def longitudinal_step_detail(lt: LongitudinalTables, speed_m_s: float, drive_for
 @jit
 def longitudinal_step(lt: LongitudinalTables, speed_m_s: float, drive_force_N: float,
                       brake_force_N: float, mass_kg: float, effective_mass_kg: float,
-                      dt_s: float):
+                      dt_s: float) -> tuple[float, float, float, float, float, float]:
     """Return (v_next, accel, drive_J, brake_J, rolling_J, drag_J) of one step of (1)."""
     r = longitudinal_step_detail(lt, speed_m_s, drive_force_N, brake_force_N, mass_kg,
                                  effective_mass_kg, dt_s)
@@ -228,7 +229,8 @@ POINT_STATE = (
 
 @jit
 def _point_axle(pt: PointTables, fz: float, vl: float, vt: float, w: float, re: float,
-                j: float, td_l: float, td_r: float, tb_l: float, tb_r: float, split: bool):
+                j: float, td_l: float, td_r: float, tb_l: float, tb_r: float,
+                split: bool) -> tuple[float, float, float, float, float, float, float]:
     """Return (ω1, κ, α, Fx, Fy, Cr, F_R − F_L) of one axle (two tyres at Fz each).
 
     Linearly implicit spin with the Coulomb friction torque Cr (brakes + rolling (9)),
@@ -419,6 +421,9 @@ class MujocoTables(NamedTuple):
     chassis_body: int
 
 
+Rotation = tuple[tuple[float, ...], tuple[float, float, float]]
+"""(R row-major (9), world angular velocity (3)) of :func:`body_rotation`."""
+
 MUJOCO_OUT = ("drive_J", "brake_J", "rolling_J", "aero_J", "tyre_slip_J",
               "load_N[4]", "slip_ratio[4]", "slip_angle_rad[4]", "ax_m_s2", "moved_m")
 """Layout of the MuJoCo kernel's accumulator: energies since reset, the last physics
@@ -434,7 +439,7 @@ MUJOCO_STATE_SIZE = 13
 
 
 @jit
-def body_rotation(qpos: np.ndarray, qvel: np.ndarray):
+def body_rotation(qpos: np.ndarray, qvel: np.ndarray) -> Rotation:
     """Return (R row-major as 9 floats (world <- body), world angular velocity (3)).
 
     R from the free joint's unit quaternion qpos[3:7]; MuJoCo's free-joint angular
@@ -457,7 +462,8 @@ def body_rotation(qpos: np.ndarray, qvel: np.ndarray):
 
 
 @jit
-def wheel_kinematics(mt: MujocoTables, qpos: np.ndarray, qvel: np.ndarray, rot, i: int):
+def wheel_kinematics(mt: MujocoTables, qpos: np.ndarray, qvel: np.ndarray, rot: Rotation,
+                     i: int) -> tuple[float, float, float, float, float, float]:
     """Return (centre height, v_long, v_lat, v_z, heading x, heading y) of wheel i.
 
     Centre = body origin + R·(attachment + suspension travel·z); its velocity from the
@@ -491,7 +497,8 @@ def wheel_kinematics(mt: MujocoTables, qpos: np.ndarray, qvel: np.ndarray, rot, 
 
 
 @jit
-def wheel_contact(mt: MujocoTables, h: float, vl: float, vt: float, vz: float, w: float):
+def wheel_contact(mt: MujocoTables, h: float, vl: float, vt: float, vz: float,
+                  w: float) -> tuple[float, float, float, float, float]:
     """Return (Fz (18), Re, κ, α, v_den) of a wheel whose centre is at height h."""
     radius = mt.wheel_radius_m
     fz = vertical_force(mt.tire, radius - h, -vz)  # penetration pw = Rw − Re
@@ -596,7 +603,7 @@ def mujoco_forces(mt: MujocoTables, qpos: np.ndarray, qvel: np.ndarray, drive_Nm
 
 
 @jit
-def _heading(qpos: np.ndarray):
+def _heading(qpos: np.ndarray) -> tuple[float, float]:
     """Return the unit (x, y) of the body's x axis on the road."""
     qw, qx, qy, qz = qpos[3], qpos[4], qpos[5], qpos[6]
     hx = 1.0 - 2.0 * (qy * qy + qz * qz)

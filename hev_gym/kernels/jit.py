@@ -8,6 +8,9 @@ division it relies on). Set ``NUMBA_DISABLE_JIT=1`` to run every kernel as plain
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from typing import Any
+
 import numba
 
 __all__ = ["FixedTypes", "compiled", "jit", "parallel_jit", "prange"]
@@ -21,7 +24,7 @@ parallel_jit = numba.njit(cache=True, error_model="numpy", parallel=True)
 prange = numba.prange
 
 
-def compiled(kernel, *example_args):
+def compiled(kernel: Callable[..., Any], *example_args: Any) -> Callable[..., Any]:
     """Return ``kernel``'s machine code for the types of ``example_args``, as a callable.
 
     Calling it skips numba's per-call type dispatch, which costs microseconds for a
@@ -41,11 +44,11 @@ class FixedTypes:
     step: tables, state arrays, floats); keep it at module level, it cannot be pickled.
     """
 
-    def __init__(self, kernel) -> None:
+    def __init__(self, kernel: Callable[..., Any]) -> None:
         self.kernel = kernel
-        self._fn = None
+        self._fn: Callable[..., Any] | None = None
 
-    def __call__(self, *args):
+    def __call__(self, *args: Any) -> Any:
         fn = self._fn
         if fn is None:
             fn = self._fn = compiled(self.kernel, *args)

@@ -86,6 +86,9 @@ COEFFICIENT_SPAN = 2.5
 
 _RAD_TO_DEG = 180.0 / math.pi
 
+Coefficients = tuple[float, float, float, float, float, float, float, float, float, float, float]
+"""(Bx, Dx, Ex, By, Dy, Ey, Bz, Dz, Ez, κp, αp) of one load (:func:`coefficients`)."""
+
 
 class TireTables(NamedTuple):
     """What the tyre kernels read for one ``TireDesign`` (units in the names)."""
@@ -125,7 +128,7 @@ def magic(bx: float, c: float, d: float, e: float) -> float:
 
 
 @jit
-def magic_slope(bx: float, c: float, d: float, e: float):
+def magic_slope(bx: float, c: float, d: float, e: float) -> tuple[float, float]:
     """Return (y, dy/d(B·x)) of :func:`magic` at B·x (times B gives dy/dx)."""
     atan_bx = math.atan(bx)
     bphi = bx - e * (bx - atan_bx)
@@ -135,7 +138,7 @@ def magic_slope(bx: float, c: float, d: float, e: float):
 
 
 @jit
-def load_factors(f_kN: float, mu: float):
+def load_factors(f_kN: float, mu: float) -> tuple[float, ...]:
     """Return (Bx, Dx, Ex, By, Dy, Ey, Bz, Dz, Ez) of the 1987 laws at the load f [kN].
 
     Zero camber, Dx, Dy, Dz scaled by µttg and B = BCD/(C·D) divided by it, so that the
@@ -162,7 +165,7 @@ def load_factors(f_kN: float, mu: float):
 
 
 @jit
-def load_clamp(tt: TireTables, fz_N: float):
+def load_clamp(tt: TireTables, fz_N: float) -> tuple[float, float]:
     """Return (Fz,eval [kN], scale) of the load clamp of ``components.tire``.
 
     Fz,eval = clip(Fz, 1 mN, Fz,max); scale = max(Fz, 0)/Fz,eval: 0 off the ground, 1 in
@@ -174,7 +177,7 @@ def load_clamp(tt: TireTables, fz_N: float):
 
 
 @jit
-def peak_slips(tt: TireTables, fz_N: float):
+def peak_slips(tt: TireTables, fz_N: float) -> tuple[float, float]:
     """Return (κp, αp [rad]) at the load, linear in the 50 N table (clamped at its ends)."""
     grid = tt.peak_load_N
     f = min(max(fz_N, 0.0), tt.max_model_load_N)
@@ -187,7 +190,7 @@ def peak_slips(tt: TireTables, fz_N: float):
 
 
 @jit
-def coefficients(tt: TireTables, fz_N: float):
+def coefficients(tt: TireTables, fz_N: float) -> Coefficients:
     """Return (Bx, Dx, Ex, By, Dy, Ey, Bz, Dz, Ez, κp, αp) at the load Fz [N], exact.
 
     D includes µttg and the clamp's scale, so every force is 0 at Fz <= 0.
@@ -199,7 +202,7 @@ def coefficients(tt: TireTables, fz_N: float):
 
 
 @jit
-def coefficients_lookup(tt: TireTables, fz_N: float):
+def coefficients_lookup(tt: TireTables, fz_N: float) -> Coefficients:
     """Return :func:`coefficients` interpolated in the 5 N table where it holds, else exact."""
     if fz_N < tt.coefficient_min_N or fz_N >= tt.coefficient_max_N:
         return coefficients(tt, fz_N)
@@ -218,7 +221,7 @@ def coefficients_lookup(tt: TireTables, fz_N: float):
 
 
 @jit
-def pure_longitudinal(co, kappa: float) -> float:
+def pure_longitudinal(co: Coefficients, kappa: float) -> float:
     """Return Fx0(κ) [N] of the pure-slip curve (slip in % inside the law)."""
     return magic(co[0] * (100.0 * kappa), SHAPE_LONGITUDINAL, co[1], co[2])
 
@@ -239,13 +242,14 @@ def pure_lateral(tt: TireTables, fz_N: float, alpha_rad: float, camber_rad: floa
 
 
 @jit
-def aligning_torque(co, alpha_rad: float) -> float:
+def aligning_torque(co: Coefficients, alpha_rad: float) -> float:
     """Return Mz0(α) [N·m] of the pure-slip curve, < 0 for α > 0."""
     return magic(co[6] * (alpha_rad * _RAD_TO_DEG), SHAPE_ALIGNING, co[7], co[8])
 
 
 @jit
-def combined_slip(kappa: float, alpha_rad: float, co, with_aligning: bool, with_cap: bool):
+def combined_slip(kappa: float, alpha_rad: float, co: Coefficients, with_aligning: bool,
+                  with_cap: bool) -> tuple[float, float, float, float]:
     """Return (Fx [N], Fy [N], Mz [N·m], ∂Fx/∂κ [N]) under combined slip.
 
     Normalised slip (Bakker, Nyborg & Pacejka 1987): sx = κ/κp, sy = α/αp,
