@@ -14,10 +14,12 @@ A case steps until N env steps, resetting each episode at its end, and counts:
 * ``nonfinite``: steps whose observation, reward or any number in ``info`` is NaN or inf;
 * ``mujoco_warnings``: increments of MuJoCo's ``data.warning`` counters (MuJoCo chassis);
 * ``episodes`` ended, and of them ``audits_open``: energy audits whose |relative error|
-  reaches 0.2 % (SPEC §9); ``max_audit_error`` is the largest |relative error| seen. The
-  lap env's audit is its powertrain's (fuel + electrochemical = wheel work + named
-  losses); the cycle envs' is the whole car's (``info["energy_audit"]``: + kinetic
-  change, brakes, rolling, drag);
+  reaches 0.2 % (SPEC §9); ``max_audit_error`` is the largest |relative error| of an ended
+  episode; ``running_audit_error`` the largest of the episodes still running at the end
+  (their audit so far, for information: early in an episode the energies it is relative
+  to are small). The lap env's audit is its powertrain's (fuel + electrochemical = wheel
+  work + named losses); the cycle envs' is the whole car's (``info["energy_audit"]``:
+  + kinetic change, brakes, rolling, drag);
 * ``failures`` by name. ``lane_departure``, ``too_slow``, ``rack_limit``, ``etm_overtemp`` and
   ``fuel_empty`` are what bad driving earns; ``instability`` (NaN or a MuJoCo warning
   caught by the chassis) is a fault;
@@ -158,17 +160,14 @@ def soak(env: str, control: str, actions: str, steps: int, *, seed: int = 0, tra
             tally.nonfinite += int(bad_numbers(obs) + bad_numbers(info) > 0)
             warnings0 = _warnings(e)
     wall = time.perf_counter() - t0
-    # the episode still running at the end is audited too (so far)
-    last = e.energy_audit() if hasattr(e, "energy_audit") else e.powertrain.audit()
+    running = e.energy_audit() if hasattr(e, "energy_audit") else e.powertrain.audit()
     e.close()
-    unfinished = np.atleast_1d(last["relative_error"])
-    open_now = int(np.count_nonzero(~(np.abs(unfinished) < AUDIT_TOLERANCE)))
     return {
         "env": env, "control": control, "actions": actions, "steps": int(done_steps),
         "wall_s": wall, "steps_per_s": done_steps / wall if wall > 0 else math.inf,
         "nonfinite": tally.nonfinite, "mujoco_warnings": tally.mujoco_warnings,
-        "episodes": tally.episodes, "audits_open": tally.audits_open + open_now,
-        "max_audit_error": max(tally.max_audit_error, float(np.max(np.abs(unfinished)))),
+        "episodes": tally.episodes, "audits_open": tally.audits_open, "max_audit_error": tally.max_audit_error,
+        "running_audit_error": float(np.max(np.abs(np.atleast_1d(running["relative_error"])))),
         "failures": dict(sorted(tally.failures.items())),
     }
 
@@ -182,14 +181,14 @@ def is_clean(row: dict[str, Any]) -> bool:
 def format_table(rows: list[dict[str, Any]]) -> str:
     """Return the rows as a markdown table."""
     head = ("| env | control | actions | steps | steps/s | non-finite | MuJoCo warnings | episodes | "
-            "open audits | max audit error | failures |")
+            "open audits | max audit error | running audit error | failures |")
     lines = [head, "|---" * (head.count("|") - 1) + "|"]
     for r in rows:
         fails = ", ".join(f"{k} {v}" for k, v in r["failures"].items()) or "-"
         lines.append(
             f"| {r['env']} | {r['control']} | {r['actions']} | {r['steps']} | {r['steps_per_s']:.0f} | "
             f"{r['nonfinite']} | {r['mujoco_warnings']} | {r['episodes']} | {r['audits_open']} | "
-            f"{r['max_audit_error']:.1e} | {fails} |"
+            f"{r['max_audit_error']:.1e} | {r['running_audit_error']:.1e} | {fails} |"
         )
     return "\n".join(lines)
 

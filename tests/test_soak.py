@@ -2,7 +2,7 @@
 of bang-bang actions on every env and control mode, with the benchmark's own checks.
 
 Every case must stay finite, raise no MuJoCo warning and end no episode in instability;
-every episode's energy audit (and the unfinished one's, so far) must close within 0.2 %.
+every ended episode's energy audit must close within 0.2 %.
 The episodes are short (a 60 s cycle, a 12 s lap time limit) so that each case resets
 several times. The full soak (1e6 steps a case) is ``python benchmarks/soak.py``.
 """

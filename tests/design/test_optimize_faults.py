@@ -144,7 +144,7 @@ def test_sigint_then_resume_gives_the_same_history(reference, tmp_path):
             os.killpg(proc.pid, signal.SIGKILL)
             proc.wait()
     assert proc.returncode != 0, "SIGINT came too late: the run had finished"
-    assert "--resume" in stderr
+    assert proc.returncode == 130 and "--resume" in stderr and "Traceback" not in stderr, stderr
     with open(out / "checkpoint.pkl", "rb") as f:
         assert pickle.load(f)["generation"] == 1  # generation 2 was interrupted
 
