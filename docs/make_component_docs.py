@@ -289,7 +289,8 @@ print(f"of a 2 kg burn with 29.5 kg used, {float(tank.burnable_kg(29.5, 2.0)):.3
         slug="powertrain",
         title="Powertrain, power split (PSD) and A-ECMS",
         thesis="§3 (vehicle model: path torques (7), (8), energies (19)-(21)), §6 (power split device: Fig. 18, ECMS (22), split (23), A-ECMS (24))",
-        modules=["hev_gym.powertrain", "hev_gym.psd", "hev_gym.powertrain_fast", "agents.aecms"],
+        modules=["hev_gym.powertrain", "hev_gym.psd", "hev_gym.kernels.powertrain", "hev_gym.kernels.tables",
+                 "agents.aecms"],
         designs=[("hev_gym.psd:PsdDesign", "psd", "TOML table `[psd]`")],
         example='''
 import hev_gym
@@ -305,7 +306,7 @@ print("energy audit closes to float precision:", abs(pt.audit()["relative_error"
 ''',
         deviations=["## Powertrain, power split and vehicle"],
         deviation_files=["powertrain.md"],
-        tests=["tests/test_powertrain.py", "tests/test_powertrain_fast.py", "tests/test_psd.py"],
+        tests=["tests/test_powertrain.py", "tests/test_kernel_reference.py", "tests/test_psd.py"],
     ),
     Page(
         slug="driver",
