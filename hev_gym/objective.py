@@ -6,18 +6,20 @@ from __future__ import annotations
 import math
 
 from hev_gym.constants import GASOLINE_DENSITY_KG_L, GASOLINE_LHV_J_KG
+from hev_gym.kernels.jit import jit
 
 FO_SCALE_S_PER_SQRT_J = 1.8e-2
 """sFO of (120): equivalence between lap time and the square root of the energy [s/√J]."""
 
 
+@jit
 def lap_objective(lap_time_s: float, energy_J: float, alpha: float) -> float:
-    """Return FO = t_lap + αFO·sFO·√(Et + Ee) of (120).
+    """Return FO = t_lap + αFO·sFO·√(Et + Ee) of (120) (compiled: the envs' kernels call it).
 
     A lap that ends with more electrochemical energy stored than fuel burnt (E < 0)
     counts as E = 0 (the square root of (120) needs E ≥ 0; documented deviation).
     """
-    return lap_time_s + alpha * FO_SCALE_S_PER_SQRT_J * math.sqrt(max(energy_J, 0.0))
+    return lap_time_s + alpha * FO_SCALE_S_PER_SQRT_J * math.sqrt(energy_J if energy_J > 0.0 else 0.0)
 
 
 def failure_objective(distance_m: float, total_m: float, max_time_s: float, alpha: float,

@@ -18,7 +18,7 @@ from numpy.typing import ArrayLike
 
 from hev_gym.chassis.longitudinal import LongitudinalChassisDesign
 from hev_gym.checks import unknown_name_error
-from hev_gym.constants import GASOLINE_LHV_J_KG, RAD_S_TO_RPM
+from hev_gym.constants import GASOLINE_LHV_J_KG
 from hev_gym.cycle_driver import CycleFollowerDesign
 from hev_gym.cycles import DriveCycle, load_cycle
 from hev_gym.envs.lifecycle import STEP_AFTER_END, STEP_BEFORE_RESET, ResetNeeded, copyable_state
@@ -26,7 +26,6 @@ from hev_gym.envs.observations import POWERTRAIN_OBS_NAMES
 from hev_gym.kernels import cycle as kc
 from hev_gym.kernels.tables import powertrain_tables
 from hev_gym.objective import (
-    FO_SCALE_S_PER_SQRT_J,
     failure_objective,
     fuel_L_per_100km,
     soc_corrected_fuel_kg,
@@ -154,6 +153,12 @@ def validate_kwargs(
     return int(round(n_inner))
 
 
+_STATE_INDEX = {k: i for i, k in enumerate(kc.STATE_FIELDS)}
+_STATE_INTS = frozenset(kc.INT_FIELDS)
+_STATE_BOOLS = frozenset(kc.BOOL_FIELDS)
+_ENERGY_INDEX = {k: i for i, k in enumerate(kc.ENERGY_FIELDS)}
+
+
 class _Columns:
     """A name -> column view of a state matrix (``batch.state["soc"]`` is column S_SOC).
 
@@ -164,12 +169,13 @@ class _Columns:
 
     __slots__ = ("_owner", "_attr", "_index", "_ints", "_bools")
 
-    def __init__(self, owner: Any, attr: str, fields: tuple[str, ...], ints=(), bools=()) -> None:
+    def __init__(self, owner: Any, attr: str, index: dict[str, int], ints=frozenset(),
+                 bools=frozenset()) -> None:
         self._owner = owner
         self._attr = attr
-        self._index = {k: i for i, k in enumerate(fields)}
-        self._ints = frozenset(ints)
-        self._bools = frozenset(bools)
+        self._index = index
+        self._ints = ints
+        self._bools = bools
 
     def __getitem__(self, key: str) -> np.ndarray:
         col = getattr(self._owner, self._attr)[:, self._index[key]]
@@ -258,17 +264,18 @@ class CycleBatch:
         self.E = np.zeros((self.n, len(kc.ENERGY_FIELDS)))
         self._step_kernel = kc.cycle_step_parallel if self.n >= self.PARALLEL_FROM else kc.cycle_step
         self._no_log = np.zeros((self.n, 0, 0))
+        self._cache: dict[Any, Any] = {}
         self.reset(np.ones(self.n, dtype=bool))
 
     @property
     def state(self) -> _Columns:
         """Return the state matrix by name (``state["soc"]``: the (N,) SOC column)."""
-        return _Columns(self, "S", kc.STATE_FIELDS, kc.INT_FIELDS, kc.BOOL_FIELDS)
+        return _Columns(self, "S", _STATE_INDEX, _STATE_INTS, _STATE_BOOLS)
 
     @property
     def energy_J(self) -> _Columns:
         """Return the energy matrix by name (``energy_J["fuel"]``: fuel energy so far [J])."""
-        return _Columns(self, "E", kc.ENERGY_FIELDS)
+        return _Columns(self, "E", _ENERGY_INDEX)
 
     @property
     def limits(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -357,33 +364,41 @@ class CycleBatch:
 
     def observe(self) -> np.ndarray:
         """Return the (N, n_obs) float32 observations (scaled, clipped to [-10, 10])."""
-        st = self.state
-        t = st["t_s"]
-        v = st["speed_m_s"]
-        target = self.cycle.speed_at(t)
-        target_accel = (self.cycle.speed_at(t + self.dt_s) - target) / self.dt_s
-        cols = [
-            v,
-            st["accel_m_s2"],
-            target,
-            target_accel,
-            target - v,
-            st["soc"],
-            st["soc"] - self.psd.soc_ref,
-            st["throttle"],
-            st["brake"],
-            st["gear"].astype(float),
-            st["engine_speed_rad_s"] / self.vehicle.engine.max_speed_rad_s,
-            self.limits[0] / 1000.0,
-            self.limits[1] / 1000.0,
-            st["winding_C"] / WINDING_LIMIT_C,
-            st["magnet_C"] / MAGNET_LIMIT_C,
-            np.minimum(t / self.duration_s, 1.0),
-        ]
-        raw = np.column_stack(cols)
-        if self.preview.size:
-            raw = np.concatenate([raw, self.cycle.speed_at(t[:, None] + self.preview)], axis=1)
-        return np.clip(raw * self.obs_scale, -10.0, 10.0).astype(np.float32)
+        out = np.empty((self.n, self.obs_scale.size), dtype=np.float32)
+        kc.observe_rows(
+            self.tables, self.cycle_tables, self.S, self.preview, self.obs_scale, self.dt_s,
+            float(self.vehicle.engine.max_speed_rad_s), WINDING_LIMIT_C, MAGNET_LIMIT_C, out,
+        )
+        return out
+
+    def reward_matrix(
+        self, objective: str, alpha: float, terminated: np.ndarray
+    ) -> tuple[tuple[str, ...], np.ndarray]:
+        """Return (the term names, the (N, n_terms) reward terms of the step just taken) and
+        book them (:func:`hev_gym.kernels.cycle.reward_rows`)."""
+        thesis = objective == "thesis"
+        names = kc.THESIS_TERMS if thesis else kc.CHARGE_SUSTAINING_TERMS
+        out = np.empty((self.n, len(names)))
+        total_m, worst = self._failure_scale(float(alpha))
+        kc.reward_rows(
+            self.cycle_tables, self.S, self.E, thesis, float(alpha),
+            np.ascontiguousarray(np.broadcast_to(np.asarray(terminated, dtype=bool), (self.n,))),
+            self.dt_s, self.soc_init, float(self.pack_energy_J), float(worst), float(total_m),
+            TRACKING_WEIGHT_S_S_M2 if thesis else TRACKING_WEIGHT_G_S_M2,
+            CHARGE_SUSTAINING_S, SOC_TERMINAL_WEIGHT, GASOLINE_LHV_J_KG, out,
+        )
+        return names, out
+
+    def _failure_scale(self, alpha: float) -> tuple[float, float]:
+        """Return (the cycle's distance [m], the FO of a car failing at its start, Part II §3.5)."""
+        key = ("_failure", alpha)
+        cached = self._cache.get(key)
+        if cached is None:
+            total_m = float(self.cycle.distance_m)
+            cap_J = self.vehicle.fuel_tank.initial_mass_kg * GASOLINE_LHV_J_KG + self.pack_energy_J
+            worst = failure_objective(total_m, total_m, self.duration_s, alpha, cap_J)
+            cached = self._cache[key] = (total_m, float(worst))
+        return cached
 
     def rewards(
         self, objective: str, alpha: float, terminated: np.ndarray
@@ -393,50 +408,8 @@ class CycleBatch:
         Every objective always returns the same keys (zeros where a term does not apply),
         so a batch of cars has one set of keys.
         """
-        st = self.state
-        e = self.energy_J
-        d_fuel = e["fuel"] - st["reward_fuel_J"]
-        d_ec = e["electrochemical"] - st["reward_ec_J"]
-        d_sq = st["sq_error_m2_s"] - st["reward_sq_error"]
-        energy0 = st["reward_fuel_J"] + st["reward_ec_J"]
-        energy1 = e["fuel"] + e["electrochemical"]
-        st["reward_fuel_J"] = e["fuel"].copy()
-        st["reward_ec_J"] = e["electrochemical"].copy()
-        st["reward_sq_error"] = st["sq_error_m2_s"].copy()
-        failed = st["failed"] & terminated
-        fo = st["t_s"] + alpha * FO_SCALE_S_PER_SQRT_J * np.sqrt(np.maximum(energy1, 0.0))  # (120)
-        if objective == "thesis":
-            # Part II §3.5: worse than any finisher, growing as the distance shrinks
-            total_m = self.cycle.distance_m
-            cap_J = self.vehicle.fuel_tank.initial_mass_kg * GASOLINE_LHV_J_KG + self.pack_energy_J
-            worst = failure_objective(total_m, total_m, self.duration_s, alpha, cap_J)
-            fail_fo = worst * total_m / np.maximum(st["distance_m"], 1.0)
-            terms = {
-                "time": np.full(self.n, -self.dt_s),
-                "energy": -alpha
-                * FO_SCALE_S_PER_SQRT_J
-                * (np.sqrt(np.maximum(energy1, 0.0)) - np.sqrt(np.maximum(energy0, 0.0))),
-                "tracking": -TRACKING_WEIGHT_S_S_M2 * d_sq,
-                "failure": np.where(failed, -(fail_fo - fo), 0.0),
-            }
-            fo = np.where(failed, fail_fo, fo)
-        else:
-            g_per_J = 1000.0 / GASOLINE_LHV_J_KG
-            dsoc = st["soc"] - self.soc_init
-            progress = np.minimum(st["t_s"] / self.duration_s, 1.0)
-            terms = {
-                "fuel": -d_fuel * g_per_J,
-                "electric_equivalent": -CHARGE_SUSTAINING_S * d_ec * g_per_J,
-                "tracking": -TRACKING_WEIGHT_G_S_M2 * d_sq,
-                "soc_terminal": np.where(
-                    terminated,
-                    -SOC_TERMINAL_WEIGHT * np.abs(dsoc) * self.pack_energy_J * g_per_J,
-                    0.0,
-                ),
-                "failure": np.where(failed, -1000.0 * (1.0 - progress), 0.0),
-            }
-        st["fo"] = fo
-        return terms
+        names, m = self.reward_matrix(objective, alpha, terminated)
+        return {k: m[:, i] for i, k in enumerate(names)}
 
     def audit(self) -> dict[str, np.ndarray]:
         """Return the energy audit of the episode so far per car (each (N,)) [J].
@@ -484,43 +457,26 @@ class CycleBatch:
         }
         return out
 
+    def info_matrix(self) -> np.ndarray:
+        """Return the (N, len(kernels.cycle.INFO_FIELDS)) per-step info values of every car."""
+        out = np.empty((self.n, len(kc.INFO_FIELDS)))
+        kc.info_rows(self.cycle_tables, self.S, self.E, out)
+        return out
+
     def info_arrays(self) -> dict[str, np.ndarray]:
         """Return the per-step info values of every car, each of shape (N,)."""
-        st = self.state
-        e = self.energy_J
-        t = st["t_s"]
-        target = self.cycle.speed_at(t)
-        rmse = np.sqrt(st["sq_error_m2_s"] / np.maximum(t, 1e-12)) * 3.6
-        return {
-            "t_s": t.copy(),
-            "distance_m": st["distance_m"].copy(),
-            "speed_kmh": st["speed_m_s"] * 3.6,
-            "target_speed_kmh": target * 3.6,
-            "speed_error_kmh": (st["speed_m_s"] - target) * 3.6,
-            "speed_rmse_kmh": np.where(t > 0.0, rmse, 0.0),
-            "accel_m_s2": st["accel_m_s2"].copy(),
-            "gear": st["gear"].copy(),
-            "soc": st["soc"].copy(),
-            "fuel_g": st["fuel_used_kg"] * 1000.0,
-            "Et_J": e["fuel"].copy(),
-            "Ee_J": e["electrochemical"].copy(),
-            "FO": st["fo"].copy(),
-            "ice_torque_Nm": st["engine_torque_Nm"].copy(),
-            "ice_rpm": st["engine_speed_rad_s"] * RAD_S_TO_RPM,
-            "etm_torque_Nm": st["motor_torque_Nm"].copy(),
-            "etm_rpm": st["shaft_speed_rad_s"] * RAD_S_TO_RPM,
-            "brake_torque_Nm": st["brake_torque_Nm"].copy(),
-            "regen_J": e["regen"].copy(),
-            "winding_C": st["winding_C"].copy(),
-            "magnet_C": st["magnet_C"].copy(),
-            "esp_active": np.zeros(self.n, dtype=bool),
-            "x_m": st["distance_m"].copy(),
-            "y_m": np.zeros(self.n),
-            "throttle_pedal": st["throttle"].copy(),
-            "brake_pedal": st["brake"].copy(),
-            "split": st["split"].copy(),
-            "equivalence_factor": st["s"].copy(),
-        }
+        m = self.info_matrix()
+        out = {k: m[:, i] for i, k in enumerate(kc.INFO_FIELDS)}
+        out["gear"] = out["gear"].astype(np.int64)
+        out["esp_active"] = out["esp_active"] != 0.0
+        return out
+
+    def info_row(self, c: int = 0) -> dict[str, Any]:
+        """Return car ``c``'s info values as Python scalars (``gear`` int, ``esp_active`` bool)."""
+        out = dict(zip(kc.INFO_FIELDS, self.info_matrix()[c].tolist(), strict=True))
+        out["gear"] = int(out["gear"])
+        out["esp_active"] = bool(out["esp_active"])
+        return out
 
 
 class HEVCycleEnv(gym.Env):
@@ -715,10 +671,8 @@ class HEVCycleEnv(gym.Env):
         b = self.batch
         b.step(pedal, split)
         terminated = bool(b.finished[0] or b.state["failed"][0])
-        terms = {
-            k: float(v[0])
-            for k, v in b.rewards(self.objective, self.alpha, np.array([terminated])).items()
-        }
+        names, m = b.reward_matrix(self.objective, self.alpha, np.array([terminated]))
+        terms = dict(zip(names, m[0].tolist(), strict=True))
         reward = float(sum(terms.values()))
         self.done = terminated
         if self.render_mode == "human":
@@ -747,7 +701,7 @@ class HEVCycleEnv(gym.Env):
 
     def _info(self, terms: dict[str, float], terminated: bool) -> dict[str, Any]:
         b = self.batch
-        info: dict[str, Any] = {k: _scalar(v[0]) for k, v in b.info_arrays().items()}
+        info: dict[str, Any] = b.info_row(0)
         info["failure"] = "fuel_empty" if bool(b.state["failed"][0]) else None
         info["reward_terms"] = dict(terms)
         if terminated:
@@ -870,14 +824,3 @@ def split_action(control: str, a: np.ndarray) -> tuple[np.ndarray | None, np.nda
 def _command(value: ArrayLike, n: int) -> np.ndarray:
     """Return a per-car command as a contiguous float64 array of shape (n,)."""
     return np.ascontiguousarray(np.broadcast_to(np.asarray(value, dtype=np.float64), (n,)))
-
-
-def _scalar(v):
-    """Return a numpy scalar as the matching Python scalar."""
-    if isinstance(v, np.bool_):
-        return bool(v)
-    if isinstance(v, np.integer):
-        return int(v)
-    if isinstance(v, np.floating):
-        return float(v)
-    return v

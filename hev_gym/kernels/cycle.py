@@ -31,9 +31,11 @@ from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 
+from hev_gym.constants import RAD_S_TO_RPM
 from hev_gym.kernels import chassis as kch
 from hev_gym.kernels import powertrain as pk
 from hev_gym.kernels.jit import jit, parallel_jit, prange
+from hev_gym.objective import lap_objective
 
 if TYPE_CHECKING:
     from hev_gym.kernels.tables import PowertrainTables
@@ -517,11 +519,188 @@ __all__ = [
     "ENERGY_FIELDS",
     "LOG_FIELDS",
     "STATE_FIELDS",
+    "INFO_FIELDS",
     "CycleTables",
     "aecms_splits",
     "cycle_step",
     "cycle_step_parallel",
     "cycle_tables",
     "follower_pedals",
+    "info_rows",
+    "observe_rows",
+    "reward_rows",
     "reset_cars",
 ]
+
+
+# --------------------------------------------------------------------------- readouts
+
+INFO_FIELDS = (
+    "t_s",
+    "distance_m",
+    "speed_kmh",
+    "target_speed_kmh",
+    "speed_error_kmh",
+    "speed_rmse_kmh",
+    "accel_m_s2",
+    "gear",
+    "soc",
+    "fuel_g",
+    "Et_J",
+    "Ee_J",
+    "FO",
+    "ice_torque_Nm",
+    "ice_rpm",
+    "etm_torque_Nm",
+    "etm_rpm",
+    "brake_torque_Nm",
+    "regen_J",
+    "winding_C",
+    "magnet_C",
+    "esp_active",
+    "x_m",
+    "y_m",
+    "throttle_pedal",
+    "brake_pedal",
+    "split",
+    "equivalence_factor",
+)
+"""Columns of :func:`info_rows` (units in the names; ``gear`` whole, ``esp_active`` 0/1)."""
+
+N_BASE_OBS = 16
+"""Observation entries before the preview of the trace."""
+
+
+@jit
+def observe_rows(
+    pt: PowertrainTables, ct: CycleTables, S: np.ndarray, preview_s: np.ndarray,
+    scale: np.ndarray, dt_env: float, max_engine_speed_rad_s: float, winding_limit_C: float,
+    magnet_limit_C: float, out: np.ndarray,
+) -> None:
+    """Write each car's observation (scaled, clipped to [-10, 10]) into a row of ``out``:
+    speed, acceleration, the target and its acceleration over the env step, the speed
+    error, SOC and its offset from SOCref, pedals, gear, engine speed over its maximum,
+    the path limits [kN·m], the motor temperatures over their limits, the cycle progress,
+    then the target speeds at ``preview_s`` ahead."""
+    xs = ct.cycle_time_s
+    ys = ct.cycle_speed_m_s
+    raw = np.empty(N_BASE_OBS + preview_s.shape[0])
+    for c in range(S.shape[0]):
+        t = S[c, S_T]
+        v = S[c, S_SPEED]
+        target = interp(xs, ys, t)
+        prog = t / ct.cycle_duration_s
+        raw[0] = v
+        raw[1] = S[c, S_ACCEL]
+        raw[2] = target
+        raw[3] = (interp(xs, ys, t + dt_env) - target) / dt_env
+        raw[4] = target - v
+        raw[5] = S[c, S_SOC]
+        raw[6] = S[c, S_SOC] - pt.psd_soc_ref
+        raw[7] = S[c, S_THROTTLE]
+        raw[8] = S[c, S_BRAKE]
+        raw[9] = S[c, S_GEAR]
+        raw[10] = S[c, S_ENGINE_SPEED] / max_engine_speed_rad_s
+        raw[11] = S[c, S_CT_MAX] / 1000.0
+        raw[12] = S[c, S_CE_MAX] / 1000.0
+        raw[13] = S[c, S_WINDING] / winding_limit_C
+        raw[14] = S[c, S_MAGNET] / magnet_limit_C
+        raw[15] = prog if prog < 1.0 else 1.0
+        for p in range(preview_s.shape[0]):
+            raw[N_BASE_OBS + p] = interp(xs, ys, t + preview_s[p])
+        for j in range(raw.shape[0]):
+            x = raw[j] * scale[j]
+            out[c, j] = -10.0 if x < -10.0 else (10.0 if x > 10.0 else x)
+
+
+@jit
+def info_rows(ct: CycleTables, S: np.ndarray, E: np.ndarray, out: np.ndarray) -> None:
+    """Write each car's info values (:data:`INFO_FIELDS`) into a row of ``out``."""
+    for c in range(S.shape[0]):
+        t = S[c, S_T]
+        v = S[c, S_SPEED]
+        target = interp(ct.cycle_time_s, ct.cycle_speed_m_s, t)
+        o = out[c]
+        o[0] = t
+        o[1] = S[c, S_DISTANCE]
+        o[2] = v * 3.6
+        o[3] = target * 3.6
+        o[4] = (v - target) * 3.6
+        o[5] = np.sqrt(S[c, S_SQ_ERROR] / (t if t > 1e-12 else 1e-12)) * 3.6 if t > 0.0 else 0.0
+        o[6] = S[c, S_ACCEL]
+        o[7] = S[c, S_GEAR]
+        o[8] = S[c, S_SOC]
+        o[9] = S[c, S_FUEL_USED] * 1000.0
+        o[10] = E[c, E_FUEL]
+        o[11] = E[c, E_EC]
+        o[12] = S[c, S_FO]
+        o[13] = S[c, S_ENGINE_TORQUE]
+        o[14] = S[c, S_ENGINE_SPEED] * RAD_S_TO_RPM
+        o[15] = S[c, S_MOTOR_TORQUE]
+        o[16] = S[c, S_SHAFT_SPEED] * RAD_S_TO_RPM
+        o[17] = S[c, S_BRAKE_TORQUE]
+        o[18] = E[c, E_REGEN]
+        o[19] = S[c, S_WINDING]
+        o[20] = S[c, S_MAGNET]
+        o[21] = 0.0  # no ESP on a 1-D chassis
+        o[22] = S[c, S_DISTANCE]
+        o[23] = 0.0
+        o[24] = S[c, S_THROTTLE]
+        o[25] = S[c, S_BRAKE]
+        o[26] = S[c, S_SPLIT]
+        o[27] = S[c, S_S]
+
+
+THESIS_TERMS = ("time", "energy", "tracking", "failure")
+"""Reward terms of ``objective="thesis"`` (columns of :func:`reward_rows`)."""
+CHARGE_SUSTAINING_TERMS = ("fuel", "electric_equivalent", "tracking", "soc_terminal", "failure")
+"""Reward terms of ``objective="charge_sustaining"`` (columns of :func:`reward_rows`)."""
+
+
+@jit
+def reward_rows(
+    ct: CycleTables, S: np.ndarray, E: np.ndarray, thesis: bool, alpha: float,
+    terminated: np.ndarray, dt_env: float, soc_init: float, pack_energy_J: float,
+    worst_fo_s: float, total_m: float, tracking_weight: float, electric_weight: float,
+    soc_terminal_weight: float, lhv_J_kg: float, out: np.ndarray,
+) -> None:
+    """Write each car's reward terms of the env step just taken into a row of ``out`` and
+    book them (the energies and tracking error rewarded so far, FO).
+
+    ``thesis``: −Δt, −αFO·sFO·(√E(t+Δt) − √E(t)) of (120), −w·Δ∫e²dt, and on a failure the
+    term that makes the return −FO_fail (Part II §3.5: ``worst_fo_s``·total/distance).
+    Else (charge sustaining, grams): −fuel, −s·electrochemical energy/LHV, −w·Δ∫e²dt, at
+    the end −w_SOC·|ΔSOC|·E_pack/LHV, and −1000·(1 − progress) on a failure.
+    """
+    g_per_J = 1000.0 / lhv_J_kg
+    for c in range(S.shape[0]):
+        e0 = S[c, S_REWARD_FUEL] + S[c, S_REWARD_EC]
+        e1 = E[c, E_FUEL] + E[c, E_EC]
+        d_fuel = E[c, E_FUEL] - S[c, S_REWARD_FUEL]
+        d_ec = E[c, E_EC] - S[c, S_REWARD_EC]
+        d_sq = S[c, S_SQ_ERROR] - S[c, S_REWARD_SQ]
+        S[c, S_REWARD_FUEL] = E[c, E_FUEL]
+        S[c, S_REWARD_EC] = E[c, E_EC]
+        S[c, S_REWARD_SQ] = S[c, S_SQ_ERROR]
+        failed = S[c, S_FAILED] != 0.0 and terminated[c]
+        t = S[c, S_T]
+        fo = lap_objective(t, e1, alpha)  # (120)
+        if thesis:
+            d = S[c, S_DISTANCE]
+            fail_fo = worst_fo_s * total_m / (d if d > 1.0 else 1.0)
+            out[c, 0] = -dt_env
+            out[c, 1] = -(lap_objective(0.0, e1, alpha) - lap_objective(0.0, e0, alpha))
+            out[c, 2] = -tracking_weight * d_sq
+            out[c, 3] = -(fail_fo - fo) if failed else 0.0
+            if failed:
+                fo = fail_fo
+        else:
+            progress = t / ct.cycle_duration_s
+            progress = progress if progress < 1.0 else 1.0
+            out[c, 0] = -d_fuel * g_per_J
+            out[c, 1] = -electric_weight * d_ec * g_per_J
+            out[c, 2] = -tracking_weight * d_sq
+            dsoc = S[c, S_SOC] - soc_init
+            out[c, 3] = -soc_terminal_weight * abs(dsoc) * pack_energy_J * g_per_J if terminated[c] else 0.0
+            out[c, 4] = -1000.0 * (1.0 - progress) if failed else 0.0
+        S[c, S_FO] = fo
