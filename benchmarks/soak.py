@@ -23,7 +23,8 @@ A case steps until N env steps, resetting each episode at its end, and counts:
 * ``failures`` by name. ``lane_departure``, ``too_slow``, ``rack_limit``, ``etm_overtemp`` and
   ``fuel_empty`` are what bad driving earns; ``instability`` (NaN or a MuJoCo warning
   caught by the chassis) is a fault;
-* ``steps_per_s``: env steps per wall second, env construction excluded.
+* ``steps_per_s``: env steps per wall second after the first step (which also compiles the
+  numba kernels the process has not compiled yet); ``wall_s`` is the whole case's stepping.
 
 Run: ``.venv/bin/python benchmarks/soak.py [--steps N] [--envs ...] [--controls ...]
 [--actions ...] [--json]``. The exit status is 1 when any case has a non-finite value, a
@@ -130,9 +131,12 @@ def soak(env: str, control: str, actions: str, steps: int, *, seed: int = 0, tra
     obs, info = e.reset(seed=seed)
     tally.nonfinite += int(bad_numbers(obs) + bad_numbers(info) > 0)
     warnings0 = 0 if vector else _warnings(e)
+    t_first, first_steps = None, 0
     while done_steps < steps:
         obs, reward, terminated, truncated, info = e.step(_actions(actions, rng, e.action_space.shape))
         done_steps += e.num_envs if vector else 1
+        if t_first is None:
+            t_first, first_steps = time.perf_counter(), done_steps
         if vector:
             bad = np.zeros(e.num_envs, dtype=bool)
             bad |= ~np.all(np.isfinite(obs), axis=1) | ~np.isfinite(reward)
@@ -159,12 +163,15 @@ def soak(env: str, control: str, actions: str, steps: int, *, seed: int = 0, tra
             obs, info = e.reset()
             tally.nonfinite += int(bad_numbers(obs) + bad_numbers(info) > 0)
             warnings0 = _warnings(e)
-    wall = time.perf_counter() - t0
+    t_end = time.perf_counter()
+    wall = t_end - t0
+    timed = done_steps - first_steps
+    steps_per_s = timed / (t_end - t_first) if timed and t_end > t_first else done_steps / wall
     running = e.energy_audit() if hasattr(e, "energy_audit") else e.powertrain.audit()
     e.close()
     return {
         "env": env, "control": control, "actions": actions, "steps": int(done_steps),
-        "wall_s": wall, "steps_per_s": done_steps / wall if wall > 0 else math.inf,
+        "wall_s": wall, "steps_per_s": steps_per_s,
         "nonfinite": tally.nonfinite, "mujoco_warnings": tally.mujoco_warnings,
         "episodes": tally.episodes, "audits_open": tally.audits_open, "max_audit_error": tally.max_audit_error,
         "running_audit_error": float(np.max(np.abs(np.atleast_1d(running["relative_error"])))),

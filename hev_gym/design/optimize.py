@@ -161,8 +161,9 @@ class CandidateEvaluator:
 
     A worker that dies mid-generation (killed, out of memory, a crash in native code) costs
     only time: a broken process pool is rebuilt and its unfinished jobs are submitted
-    again; a Ray task is retried by Ray (``max_retries``). Each job is retried at most
-    :data:`MAX_WORKER_RESTARTS` times; then :class:`WorkerDiedError` is raised.
+    again; a Ray task is retried by Ray (``max_retries``). After :data:`MAX_WORKER_RESTARTS`
+    rebuilds within one :meth:`map` (on Ray: retries of one task) the next death raises
+    :class:`WorkerDiedError`.
 
     Args:
         workers: local worker processes (1: in this process). With Ray and ``ray="local"``
