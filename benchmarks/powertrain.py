@@ -1,13 +1,21 @@
-"""Benchmark: wall time of the scalar powertrain calls, numpy originals vs ``FastPowertrain``.
+"""Benchmark: the cost of one powertrain call on the compiled kernel, by the way it is called.
 
 The states are a random mix like the env meets (gears 1-6, wheel speeds 0-120 rad/s,
-traction and braking, splits -1..1, SOC across the window, dt 0.01-0.1 s); both paths
-solve the same states in the same run. Also timed: the motor temperature read the env
-does after each step, one A-ECMS decision over the 41-split grid (``aecms_split``, a
-third of the states at zero throttle as on a lap) and the gear schedule
-(``Gearbox.select_gear`` vs ``select_gear_scalar``). Goals: fast step ≤ 100 µs, fast
-A-ECMS ≤ 150 µs. Both paths give the same u* and gear on every state (checked here).
-Run: ``.venv/bin/python benchmarks/powertrain.py [--json] [--vehicle NAME] [--states N]``.
+traction and braking, splits -1..1, SOC across the window, dt 0.01-0.1 s). Timed, per
+state, on the same states:
+
+- one step (``hev_gym.kernels.powertrain.solve``): inside a compiled loop over the states
+  (``solve_many``, what the env step loops and the DP pay), called from Python through
+  numba's type dispatch, called from Python through ``jit.compiled`` (no dispatch), and
+  through the numpy front end ``hev_gym.powertrain.solve`` with scalars;
+- one A-ECMS decision over the vehicle's split grid (``aecms_split``, a third of the
+  states at zero throttle as on a lap), from Python;
+- the gear schedule (``schedule_gear``) and the motor temperature read
+  (``motor_temperatures_C``) beside the numpy component methods they replaced at run
+  time (``Gearbox.select_gear``, ``Motor.temperatures_C``), which must agree.
+
+Not SPEC §10 keys. Run: ``.venv/bin/python benchmarks/powertrain.py [--json]
+[--vehicle NAME] [--states N]``.
 """
 
 from __future__ import annotations
@@ -18,11 +26,11 @@ import time
 
 import numpy as np
 
-from hev_gym.powertrain import LOSS_NAMES, Flows, aecms_split, solve
-from hev_gym.powertrain_fast import FastPowertrain
+from hev_gym.kernels import powertrain as pk
+from hev_gym.kernels.jit import compiled
+from hev_gym.kernels.tables import powertrain_tables
+from hev_gym.powertrain import solve
 from hev_gym.vehicle import load_vehicle
-
-FIELDS = tuple(f for f in Flows.__dataclass_fields__ if f not in ("losses_W", "_diff_ratio"))
 
 
 def states(vehicle, n: int, seed: int = 0) -> list[tuple]:
@@ -61,93 +69,76 @@ def _per_call_s(fn, items, min_total_s: float = 0.5) -> float:
 
 
 def measure(vehicle_name: str = "thesis_neutral", n_states: int = 2000) -> dict[str, float]:
-    """Return µs per step of both paths, their ratio and the largest fast-numpy deviation."""
+    """Return µs per call of each way of calling the kernels, and the agreement counts."""
     vehicle = load_vehicle(vehicle_name).build()
-    t0 = time.perf_counter()
-    fp = FastPowertrain(vehicle)
-    build_s = time.perf_counter() - t0
+    tb = powertrain_tables(vehicle)
     xs = states(vehicle, n_states)
+    row = np.empty(pk.N_FLOWS)
 
-    def numpy_step(g, w, k, kb, u, soc, dt):
-        return solve(
-            vehicle,
-            gear=g,
-            wheel_speed_rad_s=w,
-            throttle_pedal=k,
-            brake_pedal=kb,
-            split=u,
-            soc=soc,
-            dt_s=dt,
-        )
+    # one step: inside a compiled loop (one call for all states, dt of the first state)
+    cols = [np.array(c) for c in zip(*xs, strict=True)]
+    g, w, k, kb, u, soc = (cols[0].astype(np.int64), *cols[1:6])
+    out = np.empty((n_states, pk.N_FLOWS))
+    dt0 = xs[0][6]
+    pk.solve_many(tb, g, w, k, kb, u, soc, dt0, out)
+    loop_s = _per_call_s(lambda: pk.solve_many(tb, g, w, k, kb, u, soc, dt0, out), [()] * 5)
+    loop_s /= n_states
 
-    numpy_s = _per_call_s(numpy_step, xs, min_total_s=1.0)
-    fast_s = _per_call_s(fp.solve, xs)
-    # the largest deviation in units of (1e-9 + 1e-9·|numpy|), and in absolute terms
-    worst_units = worst_abs = 0.0
-    for x in xs:
-        a, b = numpy_step(*x), fp.solve(*x)
-        pairs = [(float(getattr(a, n)), float(getattr(b, n))) for n in FIELDS]
-        pairs += [(float(a.losses_W[n]), b.losses_W[n]) for n in LOSS_NAMES]
-        for ref, fast in pairs:
-            worst_abs = max(worst_abs, abs(fast - ref))
-            worst_units = max(worst_units, abs(fast - ref) / (1e-9 + 1e-9 * abs(ref)))
-    motor = vehicle.motor
-    temps = [
-        (float(t), float(w))
-        for t, w in zip(
-            np.random.default_rng(1).uniform(-1, 1, n_states) * motor.max_torque_Nm,
-            np.random.default_rng(2).uniform(0, motor.max_speed_rad_s, n_states),
-            strict=True,
-        )
-    ]
-    temp_numpy_s = _per_call_s(motor.temperatures_C, temps)
-    temp_fast_s = _per_call_s(fp.motor_temperatures_C, temps)
+    def dispatched(gear, ws, kk, kbb, uu, s, dt):
+        pk.solve(tb, gear, ws, kk, kbb, uu, s, dt, row)
+
+    direct_solve = compiled(pk.solve, tb, 1, 1.0, 0.5, 0.0, 0.0, 0.6, 0.1, row)
+
+    def direct(gear, ws, kk, kbb, uu, s, dt):
+        direct_solve(tb, gear, ws, kk, kbb, uu, s, dt, row)
+
+    def front_end(gear, ws, kk, kbb, uu, s, dt):
+        solve(vehicle, gear=gear, wheel_speed_rad_s=ws, throttle_pedal=kk, brake_pedal=kbb,
+              split=uu, soc=s, dt_s=dt)
 
     # one A-ECMS decision: (gear, ω_w, k, SOC, s, dt), a third of them coasting (k = 0)
+    costs = np.empty(tb.split_grid.size)
     decisions = [
-        (g, w, 0.0 if i % 3 == 0 else (k if kb == 0.0 else kb), soc, 1.0 + 3.0 * abs(u), 0.1)
-        for i, (g, w, k, kb, u, soc, _) in enumerate(xs[: max(n_states // 4, 50)])
+        (gi, wi, 0.0 if i % 3 == 0 else (ki if kbi == 0.0 else kbi), si, 1.0 + 3.0 * abs(ui), 0.1)
+        for i, (gi, wi, ki, kbi, ui, si, _) in enumerate(xs[: max(n_states // 4, 50)])
     ]
+    aecms = compiled(pk.aecms_split, tb, 1, 1.0, 0.5, 0.6, 2.5, 0.1, costs)
 
-    def numpy_aecms(g, w, k, soc, s, dt):
-        return aecms_split(
-            vehicle, gear=g, wheel_speed_rad_s=w, throttle_pedal=k, soc=soc, s=s, dt_s=dt
-        )
-
-    def fast_aecms(g, w, k, soc, s, dt):
-        return fp.aecms_split(gear=g, wheel_speed_rad_s=w, throttle_pedal=k, soc=soc, s=s, dt_s=dt)
-
-    aecms_numpy_s = _per_call_s(numpy_aecms, decisions[:50], min_total_s=1.0)
-    aecms_fast_s = _per_call_s(fast_aecms, decisions)
-    aecms_mismatches = sum(numpy_aecms(*d) != fast_aecms(*d) for d in decisions)
+    def kernel_aecms(gear, ws, kk, s, eq, dt):
+        return aecms(tb, gear, ws, kk, s, eq, dt, costs)
 
     gb = vehicle.gearbox
-    shaft = vehicle.design.differential.ratio
-    gears = [(g, shaft * w, k, kb) for g, w, k, kb, *_ in xs]
-    gear_numpy_s = _per_call_s(gb.select_gear, gears)
-    gear_fast_s = _per_call_s(gb.select_gear_scalar, gears)
-    gear_mismatches = sum(int(gb.select_gear(*a)) != gb.select_gear_scalar(*a) for a in gears)
+    ratio = vehicle.design.differential.ratio
+    gears = [(gi, ratio * wi, ki, kbi) for gi, wi, ki, kbi, *_ in xs]
+    schedule = compiled(pk.schedule_gear, tb, 1, 1.0, 0.5, 0.0)
+    gear_mismatches = sum(int(gb.select_gear(*a)) != schedule(tb, *a) for a in gears)
+
+    motor = vehicle.motor
+    rng = np.random.default_rng(1)
+    temps = list(zip(rng.uniform(-1, 1, n_states) * motor.max_torque_Nm,
+                     rng.uniform(0, motor.max_speed_rad_s, n_states), strict=True))
+    temps = [(float(a), float(b)) for a, b in temps]
+    temperatures = compiled(pk.motor_temperatures_C, tb, 1.0, 1.0)
+    temp_dev = max(
+        max(abs(float(x) - y) for x, y in zip(motor.temperatures_C(*a), temperatures(tb, *a),
+                                              strict=True))
+        for a in temps
+    )
     return {
         "vehicle": vehicle_name,
         "states": n_states,
-        "fast_build_ms": build_s * 1e3,
-        "numpy_step_us": numpy_s * 1e6,
-        "fast_step_us": fast_s * 1e6,
-        "step_speedup": numpy_s / fast_s,
-        "max_deviation_in_tolerance_units": worst_units,
-        "max_abs_deviation": worst_abs,
-        "numpy_motor_temperatures_us": temp_numpy_s * 1e6,
-        "fast_motor_temperatures_us": temp_fast_s * 1e6,
-        "motor_temperatures_speedup": temp_numpy_s / temp_fast_s,
-        "numpy_aecms_us": aecms_numpy_s * 1e6,
-        "fast_aecms_us": aecms_fast_s * 1e6,
-        "aecms_speedup": aecms_numpy_s / aecms_fast_s,
-        "aecms_mismatches": aecms_mismatches,
+        "step_in_compiled_loop_us": loop_s * 1e6,
+        "step_from_python_us": _per_call_s(dispatched, xs) * 1e6,
+        "step_from_python_compiled_us": _per_call_s(direct, xs) * 1e6,
+        "step_numpy_front_end_us": _per_call_s(front_end, xs) * 1e6,
+        "aecms_from_python_compiled_us": _per_call_s(kernel_aecms, decisions) * 1e6,
         "aecms_decisions": len(decisions),
-        "numpy_select_gear_us": gear_numpy_s * 1e6,
-        "fast_select_gear_us": gear_fast_s * 1e6,
-        "select_gear_speedup": gear_numpy_s / gear_fast_s,
+        "schedule_gear_kernel_us": _per_call_s(lambda *a: schedule(tb, *a), gears) * 1e6,
+        "select_gear_numpy_us": _per_call_s(gb.select_gear, gears) * 1e6,
         "select_gear_mismatches": gear_mismatches,
+        "motor_temperatures_kernel_us": _per_call_s(lambda *a: temperatures(tb, *a), temps) * 1e6,
+        "motor_temperatures_numpy_us": _per_call_s(motor.temperatures_C, temps) * 1e6,
+        "motor_temperatures_max_abs_deviation_C": temp_dev,
     }
 
 
@@ -159,30 +150,16 @@ if __name__ == "__main__":
     if "--json" in args:
         print(json.dumps(r))
     else:
-        print(
-            f"vehicle {r['vehicle']}, {r['states']} random states, fast build "
-            f"{r['fast_build_ms']:.1f} ms"
-        )
-        print(
-            f"powertrain step    numpy {r['numpy_step_us']:8.1f} µs   fast "
-            f"{r['fast_step_us']:6.1f} µs   ratio {r['step_speedup']:5.1f}x  (goal fast <= 100 µs)"
-        )
-        print(
-            f"motor temperatures numpy {r['numpy_motor_temperatures_us']:8.1f} µs   fast "
-            f"{r['fast_motor_temperatures_us']:6.1f} µs   ratio "
-            f"{r['motor_temperatures_speedup']:5.1f}x"
-        )
-        print(
-            f"A-ECMS decision    numpy {r['numpy_aecms_us']:8.1f} µs   fast "
-            f"{r['fast_aecms_us']:6.1f} µs   ratio {r['aecms_speedup']:5.1f}x  (goal fast <= 150 µs; "
-            f"u* differs on {r['aecms_mismatches']} of {r['aecms_decisions']})"
-        )
-        print(
-            f"gear schedule      numpy {r['numpy_select_gear_us']:8.1f} µs   fast "
-            f"{r['fast_select_gear_us']:6.1f} µs   ratio {r['select_gear_speedup']:5.1f}x  "
-            f"(gear differs on {r['select_gear_mismatches']} of {r['states']})"
-        )
-        print(
-            f"max |fast - numpy| {r['max_abs_deviation']:.3g} "
-            f"({r['max_deviation_in_tolerance_units']:.3g} x (1e-9 + 1e-9·|numpy|))"
-        )
+        print(f"vehicle {r['vehicle']}, {r['states']} random states")
+        print(f"powertrain step   in a compiled loop {r['step_in_compiled_loop_us']:7.2f} µs")
+        print(f"                  from Python         {r['step_from_python_us']:7.2f} µs "
+              f"(numba dispatch), {r['step_from_python_compiled_us']:.2f} µs (jit.compiled)")
+        print(f"                  numpy front end     {r['step_numpy_front_end_us']:7.2f} µs "
+              "(hev_gym.powertrain.solve, scalars)")
+        print(f"A-ECMS decision   from Python         {r['aecms_from_python_compiled_us']:7.2f} µs")
+        print(f"gear schedule     kernel {r['schedule_gear_kernel_us']:6.2f} µs, numpy "
+              f"{r['select_gear_numpy_us']:6.1f} µs (differs on {r['select_gear_mismatches']} "
+              f"of {r['states']})")
+        print(f"motor temperature kernel {r['motor_temperatures_kernel_us']:6.2f} µs, numpy "
+              f"{r['motor_temperatures_numpy_us']:6.1f} µs (max |diff| "
+              f"{r['motor_temperatures_max_abs_deviation_C']:.2g} °C)")
