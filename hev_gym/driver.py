@@ -8,8 +8,19 @@ file carries them under the canonical dotted names of SPEC §2.12.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
 
 from hev_gym.checks import require_range
+from hev_gym.kernels import driver as kernel
+from hev_gym.kernels.jit import FixedTypes
+
+_pedals = FixedTypes(kernel.pedals)
+_rack = FixedTypes(kernel.rack_m)
+_stopping = FixedTypes(kernel.stopping_distance_m)
+_look_ahead = FixedTypes(kernel.look_ahead_m)
+"""The kernels the env calls every step, without numba's per-call type dispatch."""
 
 
 @dataclass(frozen=True)
@@ -61,6 +72,20 @@ class SteeringGains:
     integral_limit_m_s: float = 2.0
 
 
+class _TableInput:
+    """A controller attribute whose change rebuilds the controller's kernel tables."""
+
+    def __set_name__(self, owner: type, name: str) -> None:
+        self.slot = "_" + name
+
+    def __get__(self, obj: Any, objtype: type | None = None) -> Any:
+        return self if obj is None else getattr(obj, self.slot)
+
+    def __set__(self, obj: Any, value: Any) -> None:
+        setattr(obj, self.slot, value)
+        obj.__dict__.pop("_tables", None)
+
+
 class SteeringController:
     """Steering law (10): Δrp = PID(εsc) + PD(σt − σv) + fR,sc(1/Rturn).
 
@@ -68,7 +93,19 @@ class SteeringController:
     curvature + for a left turn; the rack Δrp is + for a right turn (§14.2). fR,sc is the
     kinematic feed-forward Δrp = −L·κ / (steering ratio), i.e. the Ackermann angle L/R
     of the current curvature turned into rack travel.
+
+    The law is the kernel ``hev_gym.kernels.driver.rack_m``; this class holds its
+    parameters (changing one rebuilds :attr:`tables`) and its memory :attr:`state`.
+
+    Attributes:
+        state: the integral and derivative memories, a float64 array laid out as
+            ``kernels.driver.STEER_STATE``.
     """
+
+    wheelbase_m = _TableInput()
+    ratio = _TableInput()
+    rack_limit_m = _TableInput()
+    gains = _TableInput()
 
     def __init__(self, wheelbase_m: float, steering_ratio_rad_per_m: float, rack_limit_m: float,
                  gains: SteeringGains | None = None) -> None:
@@ -76,30 +113,29 @@ class SteeringController:
         self.ratio = steering_ratio_rad_per_m
         self.rack_limit_m = rack_limit_m
         self.gains = gains or SteeringGains()
-        self.reset()
+        self.state = np.zeros(kernel.N_STEER_STATE)
+
+    @property
+    def tables(self) -> kernel.DriverTables:
+        """Return the kernel's tables of this controller (the pedal half is NaN)."""
+        tables = self.__dict__.get("_tables")
+        if tables is None:
+            tables = self.__dict__["_tables"] = kernel.driver_tables(None, self)
+        return tables
 
     def reset(self) -> None:
         """Clear the integral and derivative memories."""
-        self._integral = 0.0
-        self._prev_lat: float | None = None
-        self._prev_head: float | None = None
+        kernel.steer_reset(self.state)
+
+    def look_ahead_m(self, speed_m_s: float) -> float:
+        """Return the distance to the target point, max(3 m, tla·v) [m] (10)."""
+        return float(_look_ahead(self.tables, float(speed_m_s)))
 
     def rack_m(self, lateral_error_m: float, heading_error_rad: float, curvature_per_m: float,
                dt_s: float) -> float:
         """Return the unclipped rack displacement Δrp [m] of (10) for this step."""
-        g = self.gains
-        self._integral = max(-g.integral_limit_m_s,
-                             min(g.integral_limit_m_s, self._integral + lateral_error_m * dt_s))
-        d_lat = 0.0 if self._prev_lat is None else (lateral_error_m - self._prev_lat) / dt_s
-        d_head = 0.0 if self._prev_head is None else (heading_error_rad - self._prev_head) / dt_s
-        self._prev_lat, self._prev_head = lateral_error_m, heading_error_rad
-        # left of the line (+) -> steer right (+ rack)
-        pid = g.lateral_kp_m_per_m * lateral_error_m + g.lateral_ki_m_per_m_s * self._integral \
-            + g.lateral_kd_m_s_per_m * d_lat
-        # road heading left of the car's (σt − σv > 0) -> steer left (− rack)
-        pd = -(g.heading_kp_m_per_rad * heading_error_rad + g.heading_kd_m_s_per_rad * d_head)
-        ff = -self.wheelbase_m * curvature_per_m / self.ratio
-        return pid + pd + ff
+        return float(_rack(self.tables, self.state, float(lateral_error_m), float(heading_error_rad),
+                           float(curvature_per_m), float(dt_s)))
 
 
 class PedalController:
@@ -111,7 +147,20 @@ class PedalController:
     wanted kb·Fb,max < Flong,MAX but did not implement it "due to simulation instability"
     (§4.3); we do: kb never asks for more than the grip, and the stopping distance (12)
     uses the smaller of the two forces.
+
+    The law is the kernel ``hev_gym.kernels.driver.pedals``; this class holds its
+    parameters (changing one rebuilds :attr:`tables`) and its memory :attr:`state`.
+
+    Attributes:
+        state: the throttle ramp's memory, a float64 array laid out as
+            ``kernels.driver.PEDAL_STATE``.
     """
+
+    design = _TableInput()
+    mass_kg = _TableInput()
+    max_brake_force_N = _TableInput()
+    lateral_grip_m_s2 = _TableInput()
+    grip_force_N = _TableInput()
 
     def __init__(self, design: DriverDesign, mass_kg: float, max_brake_force_N: float,
                  lateral_grip_m_s2: float | None = None, grip_force_N: float | None = None) -> None:
@@ -120,7 +169,24 @@ class PedalController:
         self.max_brake_force_N = max_brake_force_N
         self.lateral_grip_m_s2 = lateral_grip_m_s2
         self.grip_force_N = max_brake_force_N if grip_force_N is None else grip_force_N
-        self.reset()
+        self.state = np.zeros(kernel.N_PEDAL_STATE)
+
+    @property
+    def tables(self) -> kernel.DriverTables:
+        """Return the kernel's tables of this controller (the steering half is NaN)."""
+        tables = self.__dict__.get("_tables")
+        if tables is None:
+            tables = self.__dict__["_tables"] = kernel.driver_tables(self, None)
+        return tables
+
+    @property
+    def throttle(self) -> float:
+        """Return the throttle k of the ramp (14) after the last step [-]."""
+        return float(self.state[kernel.PEDAL_THROTTLE])
+
+    @throttle.setter
+    def throttle(self, value: float) -> None:
+        self.state[kernel.PEDAL_THROTTLE] = value
 
     def turn_speed_m_s(self, turn_radius_m: float) -> float:
         """Return vturn of (15), kv·Rturn, capped by the tyres' lateral grip.
@@ -130,43 +196,22 @@ class PedalController:
         tracks are not theirs, so a driver who knows his car never asks for more than
         ``lateral_grip_m_s2``: vturn = min(kv·R, sqrt(a_grip·R)) (docs/deviations.md).
         """
-        v = self.design.kv_per_s * turn_radius_m  # (15)
-        if self.lateral_grip_m_s2 is not None:
-            v = min(v, (self.lateral_grip_m_s2 * max(turn_radius_m, 0.0)) ** 0.5)
-        return v
+        return float(kernel.turn_speed_m_s(self.tables, float(turn_radius_m)))
 
     def reset(self) -> None:
         """Release both pedals."""
-        self.throttle = 0.0
+        kernel.pedal_reset(self.state)
 
     def stopping_distance_m(self, speed_m_s: float) -> float:
         """Return Lstop of (12): v²/(2·F/m) with F the smaller of Fb,max and Flong,MAX."""
-        force = min(self.max_brake_force_N, self.grip_force_N)
-        return speed_m_s**2 / (2.0 * force / self.mass_kg)
+        return float(_stopping(self.tables, float(speed_m_s)))
 
     def security_distance_m(self, speed_m_s: float, turn_radius_m: float) -> float:
         """Return Lsecu of (13): (1 + ksecu·(1 + kturn/Rturn))·Lstop."""
-        d = self.design
-        r = max(turn_radius_m, 1e-3)
-        return (1.0 + d.ksecu * (1.0 + d.kturn_m / r)) * self.stopping_distance_m(speed_m_s)
+        return float(kernel.security_distance_m(self.tables, float(speed_m_s), float(turn_radius_m)))
 
     def pedals(self, speed_m_s: float, roadside_m: float, turn_radius_m: float, dt_s: float) -> tuple[float, float]:
         """Return (throttle k, brake kb) for this step by (14)–(16)."""
-        d = self.design
-        accelerate = True
-        kb = 0.0
-        if roadside_m <= self.security_distance_m(speed_m_s, turn_radius_m):
-            v_turn = self.turn_speed_m_s(turn_radius_m)  # (15)
-            if speed_m_s > v_turn:  # (16b)
-                accelerate = False
-                lrs = max(roadside_m, 0.5)
-                # (16b) prints m·(vx − vturn)²/(2·Lrs); that under-brakes by the factor
-                # (vx + vturn)/(vx − vturn). The constant deceleration that reaches vturn
-                # within Lrs is (vx² − vturn²)/(2·Lrs) (docs/deviations.md).
-                kb = self.mass_kg * (speed_m_s**2 - v_turn**2) / (2.0 * lrs) / self.max_brake_force_N
-                kb = min(max(kb, 0.0), self.grip_force_N / self.max_brake_force_N, 1.0)
-        if accelerate:  # (14), (16a): ramp k by ka·Δt up to kmax
-            self.throttle = min(self.throttle + d.ka_per_s * dt_s, d.kmax)
-        else:
-            self.throttle = 0.0
-        return self.throttle, kb
+        k, kb = _pedals(self.tables, self.state, float(speed_m_s), float(roadside_m),
+                        float(turn_radius_m), float(dt_s))
+        return float(k), float(kb)

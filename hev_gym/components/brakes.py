@@ -39,8 +39,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from hev_gym.checks import require_range
-
-_np_sin, _np_cos, _np_hypot = np.sin, np.cos, np.hypot
+from hev_gym.kernels import driveline as kernel
 
 WHEEL_ORDER = ("front_left", "front_right", "rear_left", "rear_right")
 """Order of the last axis of every per-wheel array of this module."""
@@ -231,24 +230,20 @@ class Brakes:
 class StabilityProgram:
     """Electronic stability program (§7.5): wanted yaw rate (32)(33) and wheel braking.
 
-    Built by ``Brakes``; uses the ``esp_*`` fields of the brake design.
+    Built by ``Brakes``; uses the ``esp_*`` fields of the brake design. The law is the
+    kernel ``hev_gym.kernels.driveline`` (``esp_desired_yaw_rate``,
+    ``esp_wheel_brake_torques``); these methods broadcast numpy arrays over it.
+
+    Attributes:
+        tables: the kernel's ``DrivelineTables`` of these brakes (the split half is NaN).
     """
 
     def __init__(self, brakes: Brakes) -> None:
         self.design = brakes.design
-        d = brakes.design
-        # single-wheel caps: ESP torque and the wheel's own full-pressure torque
-        self._cap_Nm = np.array(
-            [
-                min(d.esp_max_torque_Nm, brakes.max_front_per_wheel_Nm),
-                min(d.esp_max_torque_Nm, brakes.max_front_per_wheel_Nm),
-                min(d.esp_max_torque_Nm, 0.5 * brakes.max_rear_axle_Nm),
-                min(d.esp_max_torque_Nm, 0.5 * brakes.max_rear_axle_Nm),
-            ]
-        )
+        self.tables = kernel.driveline_tables_of(brakes, None)
 
-    @staticmethod
     def desired_yaw_rate(
+        self,
         vx_m_s: ArrayLike,
         front_left_steer_rad: ArrayLike,
         wheelbase_m: ArrayLike,
@@ -259,77 +254,13 @@ class StabilityProgram:
         Rturn,f,l = |L/sin δ| (33) is the radius of the front-left wheel about the
         instantaneous centre on the rear-axle line; the centre of the car lies wv/2
         further out when that wheel is inside the turn (δ > 0, left turn) and wv/2 further
-        in when it is outside (δ < 0), and L/2 ahead of the rear axle (32). The flattened
-        (32) prints ``+wv/2`` on both branches although its text says the radius depends
-        on the wheel being inside or outside; the geometric sign is used. Written as a
-        curvature, sin δ / sqrt((L/2·sin δ)² + (L·cos δ ± wv/2·|sin δ|)²), so δ = 0 gives
-        exactly 0 (Rturn = ∞).
+        in when it is outside (δ < 0), and L/2 ahead of the rear axle (32)
+        (``kernels.driveline.esp_desired_yaw_rate``). Arguments broadcast.
         """
-        vx = np.asarray(vx_m_s, dtype=float)
-        delta = np.asarray(front_left_steer_rad, dtype=float)
-        wb = np.asarray(wheelbase_m, dtype=float)
-        half_track = 0.5 * np.asarray(track_m, dtype=float)
-        s = np.sin(delta)
-        abs_s = np.abs(s)
-        # (33) Rturn,f,l·cos δ·|sin δ| = L·cos δ; (32) ± wv/2 for the inner / outer wheel
-        lateral = wb * np.cos(delta) + np.sign(delta) * half_track * abs_s
-        curvature = s / np.hypot(0.5 * wb * abs_s, lateral)  # 1/Rturn, signed (32)
-        return vx * curvature  # (32) Ẏr,want = vx/Rturn
-
-    @staticmethod
-    def desired_yaw_rate_scalar(
-        vx_m_s: float, front_left_steer_rad: float, wheelbase_m: float, track_m: float
-    ) -> float:
-        """Return :meth:`desired_yaw_rate` for one state as a Python float [rad/s] (32)(33).
-
-        Same expressions in the same order, with numpy's sin, cos and hypot on floats
-        (``math.hypot`` rounds differently, and numpy's SIMD builds may differ from libm
-        in the last bit), so the result is identical.
-        """
-        vx = float(vx_m_s)
-        delta = float(front_left_steer_rad)
-        wb = float(wheelbase_m)
-        half_track = 0.5 * float(track_m)
-        s = float(_np_sin(delta))
-        abs_s = abs(s)
-        sign = 1.0 if delta > 0.0 else (-1.0 if delta < 0.0 else delta * 0.0)
-        # (33) Rturn,f,l·cos δ·|sin δ| = L·cos δ; (32) ± wv/2 for the inner / outer wheel
-        lateral = wb * float(_np_cos(delta)) + sign * half_track * abs_s
-        curvature = s / float(_np_hypot(0.5 * wb * abs_s, lateral))  # 1/Rturn, signed (32)
-        return vx * curvature  # (32) Ẏr,want = vx/Rturn
-
-    def wheel_brake_torques_scalar(
-        self, desired_yaw_rad_s: float, actual_yaw_rad_s: float, vx_m_s: float
-    ) -> tuple[tuple[float, float, float, float], bool]:
-        """Return :meth:`wheel_brake_torques` for one state: (4 floats in ``WHEEL_ORDER``, active).
-
-        Same dead band, wheel choice, gain and caps, on Python floats.
-        """
-        d = self.design
-        want = float(desired_yaw_rad_s)
-        yaw = float(actual_yaw_rad_s)
-        vx = float(vx_m_s)
-        err = yaw - want
-        band = d.esp_yaw_threshold_rad_s + d.esp_relative_threshold * abs(want)
-        excess = abs(err) - band
-        active = excess > 0.0 and abs(vx) >= d.esp_min_speed_m_s and bool(d.esp_enabled)
-        if not active:
-            return (0.0, 0.0, 0.0, 0.0), False
-        ref = want if want != 0.0 else yaw
-        turn = 1.0 if ref > 0.0 else (-1.0 if ref < 0.0 else ref * 0.0)
-        oversteer = err * turn > 0.0
-        brake_left = err < 0.0
-        index = (0 if brake_left else 1) if oversteer else (2 if brake_left else 3)
-        magnitude = d.esp_gain_Nm_s_rad * excess  # excess > 0 here
-        cap = self._cap_floats[index]
-        out = [0.0, 0.0, 0.0, 0.0]
-        out[index] = magnitude if magnitude <= cap else cap
-        return (out[0], out[1], out[2], out[3]), True
-
-    @functools.cached_property
-    def _cap_floats(self) -> list[float]:
-        """Return the single-wheel caps as Python floats (``WHEEL_ORDER``)."""
-        return [float(c) for c in self._cap_Nm]
+        shape, args = kernel.broadcast_flat(vx_m_s, front_left_steer_rad, wheelbase_m, track_m)
+        out = np.empty(args[0].size)
+        kernel.esp_desired_yaw_rate_many(self.tables, *args, out)
+        return out.reshape(shape)
 
     def wheel_brake_torques(
         self, desired_yaw_rad_s: ArrayLike, actual_yaw_rad_s: ArrayLike, vx_m_s: ArrayLike
@@ -348,20 +279,9 @@ class StabilityProgram:
         it turns less (understeer: the inner rear). The turn's sign is that of Ẏr,want,
         or of Ẏr when nothing is wanted (a spin on a straight is oversteer).
         """
-        d = self.design
-        want = np.asarray(desired_yaw_rad_s, dtype=float)
-        yaw = np.asarray(actual_yaw_rad_s, dtype=float)
-        vx = np.asarray(vx_m_s, dtype=float)
-        want, yaw, vx = np.broadcast_arrays(want, yaw, vx)
-        err = yaw - want
-        band = d.esp_yaw_threshold_rad_s + d.esp_relative_threshold * np.abs(want)
-        excess = np.abs(err) - band
-        active = (excess > 0.0) & (np.abs(vx) >= d.esp_min_speed_m_s) & bool(d.esp_enabled)
-        turn = np.where(want != 0.0, np.sign(want), np.sign(yaw))
-        oversteer = err * turn > 0.0
-        brake_left = err < 0.0
-        index = np.where(oversteer, np.where(brake_left, 0, 1), np.where(brake_left, 2, 3))
-        magnitude = np.where(active, d.esp_gain_Nm_s_rad * np.maximum(excess, 0.0), 0.0)
-        onehot = index[..., None] == np.arange(4)
-        torques = np.where(onehot, magnitude[..., None], 0.0)
-        return np.minimum(torques, self._cap_Nm), active
+        shape, args = kernel.broadcast_flat(desired_yaw_rad_s, actual_yaw_rad_s, vx_m_s)
+        torques = np.empty((args[0].size, 4))
+        active = np.empty(args[0].size, dtype=np.bool_)
+        kernel.esp_wheel_brake_torques_many(self.tables, *args, torques, active)
+        return torques.reshape(shape + (4,)), active.reshape(shape)
+

@@ -39,8 +39,9 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from hev_gym.checks import require_range, unknown_name_error
+from hev_gym.kernels import driveline as kernel
 
-DIFFERENTIAL_MODES = ("open", "lsd", "vectoring")
+DIFFERENTIAL_MODES = kernel.SPLIT_MODES
 """Torque-split modes of the differential (§14)."""
 
 
@@ -113,12 +114,16 @@ class Differential:
     """Runtime differential: final drive (93), wheel split (91)(92) or LSD, power flows.
 
     Pure, vectorised methods; torques in N·m, speeds in rad/s, rack displacement in m.
+
+    Attributes:
+        tables: the kernel's ``DrivelineTables`` of this differential (the ESP half is NaN).
     """
 
     def __init__(self, design: DifferentialDesign) -> None:
         self.design = design
         self.ratio = design.ratio
         self.mass_kg = design.mass_kg
+        self.tables = kernel.driveline_tables_of(None, self)
 
     # ----------------------------------------------------------------- final drive (93)
 
@@ -149,12 +154,13 @@ class Differential:
     # ----------------------------------------------------------------- wheel split
 
     def vectoring_fraction(self, rack_m: ArrayLike) -> np.ndarray:
-        """Return tvec = kvec·|Δrp| clipped to [0, tvec,max] [-] (92); Δrp in m."""
-        rack_mm = 1000.0 * np.abs(np.asarray(rack_m, dtype=float))
-        # (92) kvec in %/mm
-        return np.minimum(
-            self.design.vectoring_gain_per_mm / 100.0 * rack_mm, self.design.max_transfer
-        )
+        """Return tvec = kvec·|Δrp| clipped to [0, tvec,max] [-] (92); Δrp in m.
+
+        The kernel ``kernels.driveline.vectoring_fraction`` at each entry (plots, docs).
+        """
+        shape, (rack,) = kernel.broadcast_flat(rack_m)
+        out = np.array([kernel.vectoring_fraction(self.tables, r) for r in rack.tolist()])
+        return out.reshape(shape)
 
     def split(
         self,
@@ -165,71 +171,19 @@ class Differential:
     ) -> tuple[np.ndarray, np.ndarray]:
         """Return the rear wheel torques (left_Nm, right_Nm); left + right == axle torque.
 
+        The kernel ``kernels.driveline.differential_split`` over broadcast arrays.
+
         Args:
             axle_torque_Nm: Cw [N·m], from ``axle_torque_Nm``.
             rack_m: rack-and-pinion displacement Δrp [m], > 0 in a right turn (§14.2).
             wheel_left_rad_s, wheel_right_rad_s: rear wheel speeds [rad/s] (LSD only).
         """
-        c = np.asarray(axle_torque_Nm, dtype=float)
-        half = 0.5 * c
-        mode = self.design.mode
-        if mode == "open":
-            shift = np.zeros_like(half)
-        elif mode == "vectoring":
-            rack = np.asarray(rack_m, dtype=float)
-            # (91) right turn (Δrp > 0): + tvec·|Cw| to the outer left wheel; mirrored left
-            shift = np.sign(rack) * self.vectoring_fraction(rack) * np.abs(c)
-        else:  # lsd
-            dw = np.asarray(wheel_left_rad_s, dtype=float) - np.asarray(
-                wheel_right_rad_s, dtype=float
-            )
-            # faster left wheel (dw > 0) gives torque to the slower right wheel
-            shift = (
-                -self.design.lsd_transfer
-                * np.abs(c)
-                * np.tanh(dw / self.design.lsd_smoothing_rad_s)
-            )
-        left = half + shift
-        right = c - left  # exact torque balance of the carrier
-        return left, right
-
-    def split_scalar(
-        self,
-        axle_torque_Nm: float,
-        rack_m: float,
-        wheel_left_rad_s: float,
-        wheel_right_rad_s: float,
-    ) -> tuple[float, float]:
-        """Return :meth:`split` for one state as Python floats (left_Nm, right_Nm).
-
-        The same expressions in the same order as :meth:`split`, so the torques are
-        identical; the LSD's tanh is numpy's (``math.tanh`` differs in the last bit).
-        """
-        c = float(axle_torque_Nm)
-        half = 0.5 * c
-        mode = self.design.mode
-        if mode == "open":
-            shift = 0.0
-        elif mode == "vectoring":
-            rack = float(rack_m)
-            rack_mm = 1000.0 * abs(rack)
-            frac = self.design.vectoring_gain_per_mm / 100.0 * rack_mm  # (92) kvec in %/mm
-            cap = self.design.max_transfer
-            frac = frac if frac <= cap or frac != frac else cap
-            sign = 1.0 if rack > 0.0 else (-1.0 if rack < 0.0 else rack * 0.0)
-            # (91) right turn (Δrp > 0): + tvec·|Cw| to the outer left wheel; mirrored left
-            shift = sign * frac * abs(c)
-        else:  # lsd
-            dw = float(wheel_left_rad_s) - float(wheel_right_rad_s)
-            # faster left wheel (dw > 0) gives torque to the slower right wheel
-            shift = (
-                -self.design.lsd_transfer
-                * abs(c)
-                * float(np.tanh(dw / self.design.lsd_smoothing_rad_s))
-            )
-        left = half + shift
-        right = c - left  # exact torque balance of the carrier
-        return left, right
+        shape, args = kernel.broadcast_flat(axle_torque_Nm, rack_m, wheel_left_rad_s,
+                                            wheel_right_rad_s)
+        left = np.empty(args[0].size)
+        right = np.empty(args[0].size)
+        kernel.differential_split_many(self.tables, *args, left, right)
+        return left.reshape(shape), right.reshape(shape)
 
     @staticmethod
     def transfer_power_W(

@@ -17,6 +17,12 @@ from hev_gym.constants import GASOLINE_LHV_J_KG, GRAVITY_M_S2, RAD_S_TO_RPM
 from hev_gym.driver import PedalController, SteeringController
 from hev_gym.envs.lifecycle import STEP_AFTER_END, STEP_BEFORE_RESET, ResetNeeded, copyable_state
 from hev_gym.envs.observations import POWERTRAIN_OBS_NAMES
+from hev_gym.kernels.driveline import (
+    differential_split,
+    driveline_tables,
+    esp_desired_yaw_rate,
+    esp_wheel_brake_torques,
+)
 from hev_gym.kernels.powertrain import motor_temperatures_C
 from hev_gym.objective import FO_SCALE_S_PER_SQRT_J, failure_objective, lap_objective
 from hev_gym.powertrain import Powertrain
@@ -234,6 +240,7 @@ class HEVLapEnv(gym.Env):
         )
         self.powertrain = Powertrain(self.vehicle, soc_init=self.soc_init)
         self._pt_tables = self.powertrain.tables
+        self._driveline = driveline_tables(self.vehicle)
         self._fuel_capacity_kg = float(self.vehicle.fuel_tank.initial_mass_kg)
         self.total_distance_m = self.laps * self.track.length_m
         self.energy_cap_J = (
@@ -356,16 +363,16 @@ class HEVLapEnv(gym.Env):
         u = split_cmd
         f = self._powertrain_step(w_wheel, k, kb, u, dt, gear)
         # differential (91)-(93) on the rear axle, ESP on single wheels (32)(33)
-        left, right = self.vehicle.differential.split_scalar(f.axle_torque_Nm, rack, rear_l, rear_r)
+        left, right = differential_split(self._driveline, float(f.axle_torque_Nm), rack, rear_l, rear_r)
         front_pw = float(f.front_brake_per_wheel_Nm)
         rear_pw = float(f.rear_brake_per_wheel_Nm)
-        esp = self.vehicle.brakes.esp
         chassis = self.design.chassis
-        want = esp.desired_yaw_rate_scalar(
-            st.vx_m_s, float(st.steer_angle_rad[0]), chassis.wheelbase_m, chassis.track_front_m
+        want = esp_desired_yaw_rate(
+            self._driveline, float(st.vx_m_s), float(st.steer_angle_rad[0]),
+            float(chassis.wheelbase_m), float(chassis.track_front_m),
         )
-        (e_fl, e_fr, e_rl, e_rr), active = esp.wheel_brake_torques_scalar(
-            want, st.yaw_rate_rad_s, st.vx_m_s
+        e_fl, e_fr, e_rl, e_rr, active = esp_wheel_brake_torques(
+            self._driveline, want, float(st.yaw_rate_rad_s), float(st.vx_m_s)
         )
         drive = [0.0, 0.0, left, right]
         brake = [front_pw + e_fl, front_pw + e_fr, rear_pw + e_rl, rear_pw + e_rr]
@@ -425,7 +432,7 @@ class HEVLapEnv(gym.Env):
         s_m, lateral_m, _ = tr.project_scalar(x, y, self.s_m)
         self.s_m = s_m
         v = max(st.speed_m_s, 0.0)
-        look = max(3.0, self.steering.gains.look_ahead_s * v)
+        look = self.steering.look_ahead_m(v)
         heading_err = _wrap(tr.heading_rad_scalar(s_m + look) - yaw)
         horizon = max(30.0, 2.5 * self.pedal.stopping_distance_m(v) + 20.0)
         self.geo = {

@@ -14,4 +14,11 @@ Modules (imports go downward only; none loads gymnasium, mujoco or scipy):
 - ``chassis``: aero (96)-(99); the 1-D road loads (2)(9)(96), effective mass (90) and
   step (1); the point single-track step (4)(5); the MuJoCo chassis's forces and its
   physics-step loop around the C ``mj_step``.
+- ``driver``: the thesis's driver (§4): steering (10) (PID on the lateral error, PD on
+  the heading error at the look-ahead point, curvature feed-forward) and pedal (11)-(16)
+  (stopping and security distances, throttle ramp, braking to vturn); its
+  ``DriverTables`` and the controllers' memory arrays (``PEDAL_STATE``, ``STEER_STATE``).
+- ``driveline``: the ESP (§7.5, (32)(33): wanted yaw rate, one-wheel braking) and the
+  differential's torque split (open, limited-slip §14.1, torque vectoring (91)(92));
+  its ``DrivelineTables``.
 """
