@@ -193,3 +193,59 @@ def test_esp_torque_is_proportional_and_capped():
 def test_esp_is_vectorised():
     torques, active = ESP.wheel_brake_torques(np.zeros((3, 2)), np.full((3, 2), 0.4), 20.0)
     assert torques.shape == (3, 2, 4) and active.shape == (3, 2)
+
+
+# --------------------------------------------------------------------------- the ESP kernel
+
+# Reference values computed with the numpy StabilityProgram of commit 949a9f5, before the
+# ESP moved into hev_gym.kernels.driveline (the scalar twin the lap used gave the same).
+YAW_CASES = [(30.0, 0.0), (20.0, 0.1), (20.0, -0.1), (10.0, 1e-4), (-5.0, 0.3), (25.0, -0.6)]
+"""(vx [m/s], front-left steer angle [rad]) on L = 2.78 m, wv = 1.58 m."""
+WANT = [0.0, 0.7009881912593254, -0.7420286496866999, 0.00035970200921747535,
+        -0.5063138082161558, -7.029575543045423]
+ESP_CASES = [(0.3, 0.6, 20.0), (0.3, 0.05, 20.0), (-0.3, -0.6, 20.0), (-0.3, -0.05, 20.0),
+             (0.3, -0.3, 20.0), (0.0, 0.5, 20.0), (0.3, 0.3799999, 20.0), (0.3, 0.7, 4.0),
+             (0.3, 3.0, 20.0), (0.3, -3.0, 20.0), (0.0, 0.0, 20.0), (0.2, 0.9, -6.0)]
+"""(wanted yaw rate, yaw rate [rad/s], vx [m/s])."""
+ESP_DEFAULT = [
+    (0.0, 439.99999999999994, 0.0, 0.0, True), (0.0, 0.0, 339.99999999999994, 0.0, True),
+    (439.99999999999994, 0.0, 0.0, 0.0, True), (0.0, 0.0, 0.0, 339.99999999999994, True),
+    (0.0, 0.0, 1040.0, 0.0, True), (0.0, 900.0, 0.0, 0.0, True), (0.0, 0.0, 0.0, 0.0, False),
+    (0.0, 0.0, 0.0, 0.0, False), (0.0, 1500.0, 0.0, 0.0, True), (0.0, 0.0, 1500.0, 0.0, True),
+    (0.0, 0.0, 0.0, 0.0, False), (0.0, 1259.9999999999998, 0.0, 0.0, True),
+]
+ESP_STRONG = [  # esp_max_torque_Nm = 5000: the wheels' own full-pedal torques cap
+    (0.0, 439.99999999999994, 0.0, 0.0, True), (0.0, 0.0, 339.99999999999994, 0.0, True),
+    (439.99999999999994, 0.0, 0.0, 0.0, True), (0.0, 0.0, 0.0, 339.99999999999994, True),
+    (0.0, 0.0, 1040.0, 0.0, True), (0.0, 900.0, 0.0, 0.0, True), (0.0, 0.0, 0.0, 0.0, False),
+    (0.0, 0.0, 0.0, 0.0, False), (0.0, 3200.000000000001, 0.0, 0.0, True),
+    (0.0, 0.0, 1600.0000000000005, 0.0, True), (0.0, 0.0, 0.0, 0.0, False),
+    (0.0, 1259.9999999999998, 0.0, 0.0, True),
+]
+
+
+def test_esp_kernel_reproduces_the_reference():
+    from hev_gym.kernels import driveline as kernel
+
+    want = [kernel.esp_desired_yaw_rate(ESP.tables, v, d, L, WV) for v, d in YAW_CASES]
+    np.testing.assert_allclose(want, WANT, rtol=1e-13, atol=0.0)
+    vx, delta = np.array(YAW_CASES).T
+    np.testing.assert_allclose(ESP.desired_yaw_rate(vx, delta, L, WV), WANT, rtol=1e-13, atol=0.0)
+    strong = BrakeDesign(esp_max_torque_Nm=5000.0).build().esp
+    for esp, expected in ((ESP, ESP_DEFAULT), (strong, ESP_STRONG)):
+        rows = [kernel.esp_wheel_brake_torques(esp.tables, *c) for c in ESP_CASES]
+        assert [r[4] for r in rows] == [e[4] for e in expected]
+        np.testing.assert_allclose([r[:4] for r in rows], [e[:4] for e in expected],
+                                   rtol=1e-13, atol=0.0)
+        torques, active = esp.wheel_brake_torques(*np.array(ESP_CASES).T)
+        np.testing.assert_array_equal(torques, [r[:4] for r in rows])
+        np.testing.assert_array_equal(active, [r[4] for r in rows])
+
+
+def test_esp_tables_are_the_design_and_the_wheel_caps():
+    t = ESP.tables
+    assert t.esp_enabled == 1.0 and t.esp_gain_Nm_s_rad == 2000.0
+    assert t.esp_cap_front_Nm == min(1500.0, BR.max_front_per_wheel_Nm)
+    assert t.esp_cap_rear_Nm == min(1500.0, 0.5 * BR.max_rear_axle_Nm)
+    assert np.isnan(t.split_mode)  # the differential's half is not the brakes'
+    assert BrakeDesign(esp_enabled=False).build().esp.tables.esp_enabled == 0.0

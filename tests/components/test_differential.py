@@ -176,3 +176,59 @@ def test_vectoring_in_a_normal_turn_needs_power():
     d = build("vectoring")
     left, right = d.split(1000.0, 0.02, 32.0, 28.0)  # right turn, outer left faster
     assert d.transfer_power_W(left, right, 32.0, 28.0) > 0.0
+
+
+# --------------------------------------------------------------------------- the split kernel
+
+# Reference values computed with Differential.split of commit 949a9f5, before the split
+# moved into hev_gym.kernels.driveline (the scalar twin the lap used gave the same).
+SPLIT_CASES = [(1000.0, 0.010, 30.0, 28.0), (1000.0, -0.010, 28.0, 30.0),
+               (1000.0, 0.075, 30.0, 28.0), (-1000.0, 0.010, 30.0, 28.0),
+               (800.0, 0.0, 30.0, 35.0), (1000.0, 0.0, 60.0, 30.0), (1000.0, 0.0, 30.0, 60.0),
+               (1234.5, 0.0031, 30.3, 30.0), (-777.7, -0.02, 40.0, 41.5)]
+"""(axle torque [N·m], rack [m], rear-left and rear-right speeds [rad/s])."""
+SPLIT_REFERENCE = {
+    "open": [(500.0, 500.0), (500.0, 500.0), (500.0, 500.0), (-500.0, -500.0), (400.0, 400.0),
+             (500.0, 500.0), (500.0, 500.0), (617.25, 617.25), (-388.85, -388.85)],
+    "lsd": [(442.158345195451, 557.8416548045491), (557.841654804549, 442.15834519545103),
+            (442.158345195451, 557.8416548045491), (-557.841654804549, -442.15834519545103),
+            (447.9956418046046, 352.0043581953954), (440.0, 560.0), (560.0, 440.0),
+            (595.6724747957106, 638.8275252042894), (-346.61397218842325, -431.0860278115768)],
+    "vectoring": [(607.0, 393.0), (393.0, 607.0), (900.0, 100.0), (-393.0, -607.0),
+                  (400.0, 400.0), (500.0, 500.0), (500.0, 500.0), (658.198365, 576.301635),
+                  (-555.2778000000001, -222.42219999999998)],
+}
+
+
+@pytest.mark.parametrize("mode", DIFFERENTIAL_MODES)
+def test_split_kernel_reproduces_the_reference(mode):
+    from hev_gym.kernels.driveline import differential_split
+
+    d = build(mode)
+    got = [differential_split(d.tables, *c) for c in SPLIT_CASES]
+    np.testing.assert_allclose(got, SPLIT_REFERENCE[mode], rtol=1e-13, atol=0.0)
+    left, right = d.split(*np.array(SPLIT_CASES).T)
+    np.testing.assert_array_equal(np.stack([left, right], axis=1), got)
+
+
+def test_split_tables_follow_the_mode():
+    from hev_gym.kernels import driveline as kernel
+
+    for mode in DIFFERENTIAL_MODES:
+        t = build(mode).tables
+        assert kernel.SPLIT_MODES[int(t.split_mode)] == mode
+        assert np.isnan(t.esp_gain_Nm_s_rad)  # the brakes' half is not the differential's
+    t = build("lsd", lsd_transfer=0.1, lsd_smoothing_rad_s=2.0).tables
+    assert (t.lsd_transfer, t.lsd_smoothing_rad_s) == (0.1, 2.0)
+
+
+def test_driveline_tables_of_a_vehicle_join_brakes_and_differential():
+    from hev_gym.kernels.driveline import DrivelineTables, driveline_tables
+    from hev_gym.vehicle import load_vehicle
+
+    vehicle = load_vehicle("thesis_neutral").build()
+    t = driveline_tables(vehicle)
+    esp, split = vehicle.brakes.esp.tables, vehicle.differential.tables
+    for name in DrivelineTables._fields:
+        half = esp if name.startswith("esp_") else split
+        assert getattr(t, name) == getattr(half, name), name
