@@ -38,7 +38,11 @@ from hev_gym.kernels.jit import jit, parallel_jit, prange
 from hev_gym.objective import lap_objective
 
 if TYPE_CHECKING:
+    from hev_gym.chassis.longitudinal import LongitudinalChassis
+    from hev_gym.cycle_driver import CycleFollower
+    from hev_gym.cycles import DriveCycle
     from hev_gym.kernels.tables import PowertrainTables
+    from hev_gym.vehicle import Vehicle
 
 STATE_FIELDS = (
     "sub_steps",
@@ -496,7 +500,10 @@ def reset_cars(
         store_limits(pt, ct, S, c, dt)
 
 
-def cycle_tables(vehicle, cycle, chassis, follower, max_brake_torque_Nm: float) -> CycleTables:
+def cycle_tables(
+    vehicle: Vehicle, cycle: DriveCycle, chassis: LongitudinalChassis, follower: CycleFollower,
+    max_brake_torque_Nm: float,
+) -> CycleTables:
     """Return the :class:`CycleTables` of a built vehicle on a drive cycle, from its 1-D
     chassis (``LongitudinalChassis``) and follower (``CycleFollower``)."""
     return CycleTables(
