@@ -22,8 +22,11 @@ Conventions used by every query:
 The centreline is built once per track: a periodic cubic spline through the check-points
 parametrised by chord length, re-parametrised by arc length into a dense table (spacing
 about 0.25 m) of position, heading and curvature. Queries interpolate that table (cubic
-Hermite for position and heading, linear for curvature), so each costs O(1) per point
-and works on numpy arrays of any shape as well as on scalars.
+Hermite for position and heading, linear for curvature), so each costs O(1) per point.
+They are written once, as the compiled kernels of ``hev_gym.kernels.track`` over the
+track's :attr:`Track.tables`; the methods here take numpy arrays of any shape as well as
+scalars and loop over those kernels (the ``*_scalar`` methods call one kernel for one
+query, a few hundred nanoseconds to a few microseconds).
 """
 
 from __future__ import annotations
@@ -43,6 +46,9 @@ from scipy.interpolate import CubicSpline
 from scipy.spatial import cKDTree
 
 from hev_gym.checks import require_int, require_range
+from hev_gym.kernels import track as kt
+from hev_gym.kernels.jit import FixedTypes
+from hev_gym.kernels.track import STRAIGHT_RADIUS_M, TrackTables
 
 DEFAULT_WIDTH_M = 4.0
 """Road width: the road limits are 2 m either side of the centreline (§4.1)."""
@@ -53,10 +59,6 @@ below a millimetre at the 8 m minimum radius; 0.25 m keeps a 20 km track under 1
 
 MIN_TURN_RADIUS_M = 8.0
 """Smallest centreline radius allowed on bundled and procedural tracks (task brief)."""
-
-STRAIGHT_RADIUS_M = 1.0e6
-"""Radius reported for a stretch with no curvature, so ``kturn / Rturn`` and
-``kv · Rturn`` of (13)(15) stay finite (a 1000 km radius is a straight for any car)."""
 
 EDGE_FOLD_LIMIT = 0.9
 """Largest |κ|·width/2 accepted on any track: at 1 the inner road edge folds into a cusp
@@ -72,9 +74,14 @@ TRACK_FILE_KEYS = ("name", "source", "width_m", "closed", "checkpoints_m")
 """Keys of a track file; only ``checkpoints_m`` is required."""
 
 _GAUSS_X, _GAUSS_W = np.polynomial.legendre.leggauss(5)
-_PROJECT_MAX_ITER = 12
-_PROJECT_TOL_M = 1.0e-9
-_PROJECT_MAX_STEP_M = 10.0
+
+# the kernels called from Python without numba's per-call type dispatch (every Track's
+# tables have the same numba type; the wrappers pass floats)
+_project = FixedTypes(kt.project)
+_heading_at = FixedTypes(kt.heading_at)
+_curvature_at = FixedTypes(kt.curvature_at)
+_turn_radius_ahead = FixedTypes(kt.turn_radius_ahead)
+_roadside_distance = FixedTypes(kt.roadside_distance)
 
 
 class Projection(NamedTuple):
@@ -103,7 +110,7 @@ class TrackPoint(NamedTuple):
     """Signed curvature 1/Rturn [1/m], positive for a left turn."""
 
 
-class _CentrelineTable(NamedTuple):
+class CentrelineTable(NamedTuple):
     """The dense arc-length table: row k is at ``s = k · ds``; row N repeats row 0."""
 
     ds_m: float
@@ -142,7 +149,7 @@ class Track:
     """Where the track comes from (a sentence)."""
     closed: bool = True
     """Closed loop; the only kind supported."""
-    _table: _CentrelineTable = field(init=False, repr=False, compare=False)
+    _table: CentrelineTable = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "checkpoints_m", _validated_checkpoints(self.checkpoints_m))
@@ -166,6 +173,19 @@ class Track:
                 f"checkpoints={len(self.checkpoints_m)})")
 
     # ---- derived values --------------------------------------------------------------
+
+    @property
+    def centreline(self) -> CentrelineTable:
+        """Return the dense arc-length table of the centreline (read-only arrays)."""
+        return self._table
+
+    @functools.cached_property
+    def tables(self) -> TrackTables:
+        """Return the :class:`~hev_gym.kernels.track.TrackTables` the compiled queries read.
+
+        Built on first use and kept with the track (it pickles and deep-copies with it).
+        """
+        return kt.track_tables(self)
 
     @property
     def length_m(self) -> float:
@@ -204,32 +224,36 @@ class Track:
             problems.append(f"the road edges intersect near s={crossing:.1f} m (the road overlaps itself)")
         return problems
 
-    # ---- geometry queries ------------------------------------------------------------
+    # ---- geometry queries: numpy wrappers of the kernels -------------------------------
 
     def position(self, s_m: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
         """Return the centreline position ``(x_m, y_m)`` at arc length ``s_m``."""
-        i, t = self._locate(s_m)
-        return self._hermite_xy(i, t)
+        s, shape = _flat(s_m)
+        x, y = np.empty_like(s), np.empty_like(s)
+        kt.position_many(self.tables, s, x, y)
+        return _shaped(x, shape), _shaped(y, shape)
 
     def heading_rad(self, s_m: ArrayLike) -> np.ndarray:
         """Return the centreline heading at ``s_m`` [rad], wrapped to [-π, π)."""
-        i, t = self._locate(s_m)
-        return _wrap_angle(self._hermite_heading(i, t))
+        s, shape = _flat(s_m)
+        out = np.empty_like(s)
+        kt.heading_many(self.tables, s, out)
+        return _shaped(out, shape)
 
     def curvature_per_m(self, s_m: ArrayLike) -> np.ndarray:
         """Return the signed centreline curvature at ``s_m`` [1/m] (+ for a left turn)."""
-        i, t = self._locate(s_m)
-        k = self._table.curvature_per_m
-        return (1.0 - t) * k[i] + t * k[i + 1]
+        s, shape = _flat(s_m)
+        out = np.empty_like(s)
+        kt.curvature_many(self.tables, s, out)
+        return _shaped(out, shape)
 
     def look_ahead(self, s_m: ArrayLike, distance_m: ArrayLike) -> TrackPoint:
         """Return the centreline point ``distance_m`` ahead of ``s_m`` (the target point of (10))."""
-        s = np.asarray(s_m, dtype=float) + np.asarray(distance_m, dtype=float)
-        i, t = self._locate(s)
-        x, y = self._hermite_xy(i, t)
-        k = self._table.curvature_per_m
-        return TrackPoint(s, x, y, _wrap_angle(self._hermite_heading(i, t)),
-                          (1.0 - t) * k[i] + t * k[i + 1])
+        s_ahead = np.asarray(s_m, dtype=float) + np.asarray(distance_m, dtype=float)
+        s, shape = _flat(s_ahead)
+        out = np.empty((s.size, 4))
+        kt.point_many(self.tables, s, out)
+        return TrackPoint(s_ahead, *(_shaped(out[:, c], shape) for c in range(4)))
 
     def turn_radius_ahead(self, s_m: ArrayLike, horizon_m: ArrayLike) -> np.ndarray:
         """Return Rturn of (13)(15): the smallest radius of curvature in [s, s + horizon] [m].
@@ -237,22 +261,13 @@ class Track:
         A stretch without curvature reports :data:`STRAIGHT_RADIUS_M`; horizons longer
         than a lap are cut to one lap. O(1) per query through a sparse max table.
         """
-        s = np.asarray(s_m, dtype=float)
-        h = np.clip(np.asarray(horizon_m, dtype=float), 0.0, self.length_m)
-        s, h = np.broadcast_arrays(s, h)
-        # |κ| is linear between rows: the window's max is at its two ends or at a row inside
-        kmax = np.maximum(np.abs(self.curvature_per_m(s)), np.abs(self.curvature_per_m(s + h)))
-        ds = self._table.ds_m
-        i0 = (np.mod(s, self.length_m) / ds).astype(np.intp) + 1
-        i1 = (np.mod(s, self.length_m) / ds + h / ds).astype(np.intp)
-        inside = i1 >= i0
-        j0 = np.where(inside, i0, 0)
-        span = np.where(inside, i1 - i0 + 1, 1)
-        levels = self._abs_curvature_levels
-        lvl = np.floor(np.log2(span)).astype(np.intp)
-        rows = np.maximum(levels[lvl, j0], levels[lvl, j0 + span - (1 << lvl)])
-        kmax = np.where(inside, np.maximum(kmax, rows), kmax)
-        return 1.0 / np.maximum(kmax, 1.0 / STRAIGHT_RADIUS_M)
+        s, h = np.broadcast_arrays(np.asarray(s_m, dtype=float), np.asarray(horizon_m, dtype=float))
+        shape = s.shape
+        s, _ = _flat(s)
+        h, _ = _flat(h)
+        out = np.empty_like(s)
+        kt.turn_radius_ahead_many(self.tables, s, h, out)
+        return _shaped(out, shape)
 
     def project(
         self,
@@ -262,35 +277,31 @@ class Track:
     ) -> Projection:
         """Return the nearest centreline point ``(s, lateral_error_m, heading_rad)`` of (x, y).
 
-        Without ``s_hint`` the search is global (k-d tree over the table, then Newton)
-        and ``s`` is in [0, length). With ``s_hint`` (the previous step's ``s``, within a
-        few metres of the answer) the search is local, O(1) per point, and ``s`` is
-        returned unwrapped next to the hint, so a running ``s_total`` carries across laps.
-        Scalar inputs with a hint take a pure-float path of a few microseconds.
+        Without ``s_hint`` the search is global (k-d tree over the table for the start,
+        then the Newton iteration of :func:`hev_gym.kernels.track.project`) and ``s`` is
+        in [0, length). With ``s_hint`` (the previous step's ``s``, within a few metres of
+        the answer) the search is local, O(1) per point, and ``s`` is returned unwrapped
+        next to the hint, so a running ``s_total`` carries across laps. Scalar inputs
+        give floats.
         """
         if np.ndim(x_m) == 0 and np.ndim(y_m) == 0 and np.ndim(s_hint) == 0:
+            x, y = float(x_m), float(y_m)
             if s_hint is None:
-                s0 = float(self._kdtree.query((float(x_m), float(y_m)))[1]) * self._table.ds_m
-                s, lat, heading = self._project_scalar(float(x_m), float(y_m), s0)
+                s, lat, heading = _project(self.tables, x, y, float(self._nearest_s(x, y)))
                 return Projection(s % self.length_m, lat, heading)
-            return Projection(*self._project_scalar(float(x_m), float(y_m), float(s_hint)))
-        x = np.asarray(x_m, dtype=float)
-        y = np.asarray(y_m, dtype=float)
+            return Projection(*_project(self.tables, x, y, float(s_hint)))
         if s_hint is None:
-            x, y = np.broadcast_arrays(x, y)
-            _, idx = self._kdtree.query(np.stack([x.ravel(), y.ravel()], axis=-1))
-            s = (np.asarray(idx, dtype=float) * self._table.ds_m).reshape(x.shape)
+            x, y = np.broadcast_arrays(np.asarray(x_m, dtype=float), np.asarray(y_m, dtype=float))
+            hint = self._nearest_s(x.ravel(), y.ravel())
         else:
-            x, y, s = np.broadcast_arrays(x, y, np.asarray(s_hint, dtype=float))
-            s = s.astype(float, copy=True)
-        for _ in range(_PROJECT_MAX_ITER):
-            step, lat, heading = self._newton_step(x, y, s)
-            if np.all(np.abs(step) < _PROJECT_TOL_M):
-                break
-            s = s + step
+            x, y, hint = np.broadcast_arrays(*(np.asarray(v, dtype=float) for v in (x_m, y_m, s_hint)))
+        shape = x.shape
+        out = np.empty((x.size, 3))
+        kt.project_many(self.tables, _flat(x)[0], _flat(y)[0], _flat(hint)[0], out)
+        s = out[:, 0].reshape(shape)
         if s_hint is None:
             s = np.mod(s, self.length_m)
-        return Projection(s, lat, _wrap_angle(heading))
+        return Projection(s, out[:, 1].reshape(shape), out[:, 2].reshape(shape))
 
     def roadside_distance(
         self,
@@ -303,100 +314,58 @@ class Track:
         """Return Lrs of (13): the distance along the car's heading until the ray leaves the road [m].
 
         The straight ray from (x, y) along ``heading_rad`` is marched across the normals
-        of the centreline table; its lateral offset is interpolated between normals and
-        the first crossing of |lateral| = width/2 ends it. A car already off the road
-        gets 0; a ray still on the road after ``max_m`` gets ``max_m``. Vectorised over
-        the inputs; the march stops as soon as every ray has left.
+        of the centreline table (:func:`hev_gym.kernels.track.march_ray`); its lateral
+        offset is interpolated between normals and the first crossing of |lateral| =
+        width/2 ends it. A car already off the road gets 0; a ray still on the road after
+        ``max_m`` gets ``max_m``. ``s_hint`` as in :meth:`project`; vectorised over the
+        inputs.
         """
         max_m = require_range("roadside_distance.max_m", max_m, 0.0, None, low_open=True, unit="m")
+        if s_hint is not None and all(np.ndim(v) == 0 for v in (x_m, y_m, heading_rad, s_hint)):
+            return np.asarray(_roadside_distance(self.tables, float(x_m), float(y_m), float(heading_rad),
+                                                 float(s_hint), max_m))
         x, y, psi = np.broadcast_arrays(*(np.asarray(v, dtype=float) for v in (x_m, y_m, heading_rad)))
         shape = x.shape
-        x, y, psi = x.ravel(), y.ravel(), psi.ravel()
-        if x.size == 1 and np.ndim(s_hint) == 0:
-            s_car, lat_car, head_car = self.project(float(x[0]), float(y[0]), s_hint)
-            lrs = self._march_ray_scalar(float(x[0]), float(y[0]), float(psi[0]), s_car,
-                                         lat_car, head_car, max_m)
+        x, y, psi = _flat(x)[0], _flat(y)[0], _flat(psi)[0]
+        if s_hint is None:
+            hint = self._nearest_s(x, y)
+        else:
+            hint = _flat(np.broadcast_to(np.asarray(s_hint, dtype=float), shape))[0]
+        if x.size == 1:
+            lrs = _roadside_distance(self.tables, float(x[0]), float(y[0]), float(psi[0]),
+                                     float(hint[0]), max_m)
             return np.full(shape, lrs)
-        hint = None if s_hint is None else np.broadcast_to(np.asarray(s_hint, dtype=float), shape).ravel()
-        s_car, lat_car, head_car = self.project(x, y, hint)
-        return self._march_rays(x, y, psi, np.asarray(s_car), np.asarray(lat_car),
-                                np.asarray(head_car), max_m).reshape(shape)
+        out = np.empty_like(x)
+        kt.roadside_distance_many(self.tables, x, y, psi, hint, max_m, out)
+        return out.reshape(shape)
 
-    # ---- scalar fast paths: one query in plain floats, equal to the numpy ones ------
+    # ---- one query in plain floats (the kernel itself, for a caller's inner loop) ------
 
     def project_scalar(self, x_m: float, y_m: float, s_hint: float) -> tuple[float, float, float]:
         """Return :meth:`project` with a hint for one point: (s_m, lateral_m, heading_rad) floats.
 
-        The float path ``project`` itself takes for scalars with a hint (same Newton
-        iteration), without the dispatch and the ``Projection`` wrapper; ``s`` is
-        unwrapped next to ``s_hint``.
+        ``s`` is unwrapped next to ``s_hint``.
         """
-        return self._project_scalar(float(x_m), float(y_m), float(s_hint))
+        return _project(self.tables, float(x_m), float(y_m), float(s_hint))
 
     def curvature_per_m_scalar(self, s_m: float) -> float:
-        """Return :meth:`curvature_per_m` at one ``s_m`` as a float [1/m] (same interpolation)."""
-        ks = self._scalar_rows[3]
-        tab = self._table
-        f = (float(s_m) % tab.length_m) / tab.ds_m
-        i = min(int(f), len(ks) - 2)
-        t = f - i
-        return (1.0 - t) * ks[i] + t * ks[i + 1]
+        """Return :meth:`curvature_per_m` at one ``s_m`` as a float [1/m]."""
+        return _curvature_at(self.tables, float(s_m))
 
     def heading_rad_scalar(self, s_m: float) -> float:
         """Return :meth:`heading_rad` (also ``look_ahead(...).heading_rad``) at one ``s_m`` [rad]."""
-        _, _, hs, ks, _, _ = self._scalar_rows
-        tab = self._table
-        ds = tab.ds_m
-        f = (float(s_m) % tab.length_m) / ds
-        i = min(int(f), len(hs) - 2)
-        j = i + 1
-        t = f - i
-        omt = 1.0 - t
-        # _hermite_basis and _hermite_heading, the same products in the same order
-        h00 = (1.0 + 2.0 * t) * omt * omt
-        h10 = t * omt * omt * ds
-        h01 = t * t * (3.0 - 2.0 * t)
-        h11 = t * t * (t - 1.0) * ds
-        return _wrap_angle_float(h00 * hs[i] + h10 * ks[i] + h01 * hs[j] + h11 * ks[j])
+        return _heading_at(self.tables, float(s_m))
 
     def turn_radius_ahead_scalar(self, s_m: float, horizon_m: float) -> float:
-        """Return :meth:`turn_radius_ahead` for one query as a float [m] (same sparse table)."""
-        s = float(s_m)
-        length = self._table.length_m
-        h = float(horizon_m)
-        h = 0.0 if h < 0.0 else (length if h > length else h)
-        k0 = abs(self.curvature_per_m_scalar(s))
-        k1 = abs(self.curvature_per_m_scalar(s + h))
-        kmax = k1 if k1 > k0 else k0
-        ds = self._table.ds_m
-        f = (s % length) / ds
-        i0 = int(f) + 1
-        i1 = int(f + h / ds)
-        if i1 >= i0:
-            # |κ| is linear between rows: the window's max is at its two ends or at a row inside
-            span = i1 - i0 + 1
-            lvl = span.bit_length() - 1  # floor(log2(span)) for a whole number
-            levels = self._abs_curvature_levels
-            a = levels.item(lvl, i0)
-            b = levels.item(lvl, i0 + span - (1 << lvl))
-            rows = b if b > a else a
-            kmax = rows if rows > kmax else kmax
-        floor = 1.0 / STRAIGHT_RADIUS_M
-        return 1.0 / (kmax if kmax > floor else floor)
+        """Return :meth:`turn_radius_ahead` for one query as a float [m]."""
+        return _turn_radius_ahead(self.tables, float(s_m), float(horizon_m))
 
     def roadside_distance_scalar(self, x_m: float, y_m: float, heading_rad: float,
                                  s_hint: float, max_m: float = 300.0) -> float:
-        """Return :meth:`roadside_distance` for one ray with a hint as a float [m].
-
-        Same projection and the same march across the table normals (same products, same
-        stop test, same exit interpolation); the rows are read as slices, in chunks of
-        512 then 4096, instead of by index arrays.
-        """
+        """Return :meth:`roadside_distance` for one ray with a hint as a float [m]."""
         max_m = require_range("roadside_distance.max_m", max_m, 0.0, None, low_open=True, unit="m")
-        x = float(x_m)
-        y = float(y_m)
-        s_car, lat_car, head_car = self._project_scalar(x, y, float(s_hint))
-        return self._march_ray_slices(x, y, float(heading_rad), s_car, lat_car, head_car, max_m)
+        return _roadside_distance(self.tables, float(x_m), float(y_m), float(heading_rad),
+                                  float(s_hint), max_m)
 
     def progress(self, s_total_m: ArrayLike) -> np.ndarray:
         """Return the number of laps covered by a total distance ``s_total_m`` (1.0 = one lap)."""
@@ -458,292 +427,16 @@ class Track:
 
     # ---- internals -------------------------------------------------------------------
 
-    def _locate(self, s_m) -> tuple[np.ndarray, np.ndarray]:
-        """Return the table row below ``s`` (wrapped) and the fraction of the row spacing."""
-        tab = self._table
-        f = np.mod(np.asarray(s_m, dtype=float), tab.length_m) / tab.ds_m
-        i = np.minimum(f.astype(np.intp), tab.x_m.size - 2)
-        return i, f - i
-
-    def _hermite_xy(self, i, t) -> tuple[np.ndarray, np.ndarray]:
-        """Return the cubic-Hermite position between rows i and i+1 (unit tangents as slopes)."""
-        tab = self._table
-        h00, h10, h01, h11 = _hermite_basis(t)
-        h10 = h10 * tab.ds_m
-        h11 = h11 * tab.ds_m
-        c0, s0 = self._cos_heading[i], self._sin_heading[i]
-        c1, s1 = self._cos_heading[i + 1], self._sin_heading[i + 1]
-        x = h00 * tab.x_m[i] + h10 * c0 + h01 * tab.x_m[i + 1] + h11 * c1
-        y = h00 * tab.y_m[i] + h10 * s0 + h01 * tab.y_m[i + 1] + h11 * s1
-        return x, y
-
-    def _hermite_heading(self, i, t) -> np.ndarray:
-        """Return the unwrapped heading between rows i and i+1 (curvature as slope)."""
-        tab = self._table
-        h00, h10, h01, h11 = _hermite_basis(t)
-        k = tab.curvature_per_m
-        return (h00 * tab.heading_rad[i] + h10 * tab.ds_m * k[i]
-                + h01 * tab.heading_rad[i + 1] + h11 * tab.ds_m * k[i + 1])
-
-    def _newton_step(self, x, y, s):
-        """Return the Newton step towards the foot point, the lateral offset and the heading at s."""
-        i, t = self._locate(s)
-        cx, cy = self._hermite_xy(i, t)
-        heading = self._hermite_heading(i, t)
-        k = self._table.curvature_per_m
-        kappa = (1.0 - t) * k[i] + t * k[i + 1]
-        c, sn = np.cos(heading), np.sin(heading)
-        ex, ey = x - cx, y - cy
-        along = ex * c + ey * sn
-        lat = ey * c - ex * sn
-        # d(along)/ds = -(1 - κ·lat): the exact Newton slope for the distance minimum
-        step = np.clip(along / np.maximum(1.0 - kappa * lat, 0.2), -_PROJECT_MAX_STEP_M,
-                       _PROJECT_MAX_STEP_M)
-        return step, lat, heading
-
-    def _project_scalar(self, x: float, y: float, s: float) -> tuple[float, float, float]:
-        """Return (s, lateral, heading) by the same Newton iteration as ``project``, on floats."""
-        xs, ys, hs, ks, cs, ss = self._scalar_rows
-        ds = self._table.ds_m
-        length = self._table.length_m
-        last = len(xs) - 2
-        for _ in range(_PROJECT_MAX_ITER):
-            f = (s % length) / ds
-            i = min(int(f), last)
-            j = i + 1
-            t = f - i
-            omt = 1.0 - t
-            h00 = (1.0 + 2.0 * t) * omt * omt
-            h10 = t * omt * omt * ds
-            h01 = t * t * (3.0 - 2.0 * t)
-            h11 = t * t * (t - 1.0) * ds
-            cx = h00 * xs[i] + h10 * cs[i] + h01 * xs[j] + h11 * cs[j]
-            cy = h00 * ys[i] + h10 * ss[i] + h01 * ys[j] + h11 * ss[j]
-            heading = h00 * hs[i] + h10 * ks[i] + h01 * hs[j] + h11 * ks[j]
-            kappa = omt * ks[i] + t * ks[j]
-            c, sn = math.cos(heading), math.sin(heading)
-            ex, ey = x - cx, y - cy
-            lat = ey * c - ex * sn
-            step = (ex * c + ey * sn) / max(1.0 - kappa * lat, 0.2)
-            if abs(step) < _PROJECT_TOL_M:
-                break
-            s += min(max(step, -_PROJECT_MAX_STEP_M), _PROJECT_MAX_STEP_M)
-        return s, lat, _wrap_angle_float(heading)
-
-    def _march_rays(self, x, y, psi, s_car, lat_car, head_car, max_m: float) -> np.ndarray:
-        """Return Lrs for flat arrays of rays whose start has track coordinates (s_car, lat_car).
-
-        Row j of the table has position c, unit tangent t and left normal n. The ray
-        p + d·e meets the normal line of row j at d = (c - p)·t / (e·t) with lateral offset
-        n·(p - c) + d·(n·e). Rows are visited in the ray's direction along the track, in
-        growing chunks, until the ray is off the road, turned across the track (e·t of
-        the wrong sign: it meets no further normal) or past ``max_m``; the exit point is
-        then interpolated between the last two normals.
-        """
-        tab = self._table
-        n_rows = tab.x_m.size - 1
-        half = self.width_m / 2.0
-        cos_h, sin_h, c_t, c_n = self._ray_columns
-        ex, ey = np.cos(psi), np.sin(psi)
-        sgn = np.where(np.cos(psi - head_car) >= 0.0, 1, -1)
-        f = np.mod(s_car, tab.length_m) / tab.ds_m
-        start = n_rows + np.where(sgn > 0, np.floor(f) + 1, np.ceil(f) - 1).astype(np.intp)
-        result = np.where(np.abs(lat_car) > half, 0.0, np.nan)
-        todo = np.flatnonzero(np.isnan(result))
-        # per ray: the last two normals seen (d0, l0) -> (d1, l1) and the turned-across flag
-        d0, l0 = np.zeros(todo.size), lat_car[todo].copy()
-        d1, l1, en1 = d0.copy(), l0.copy(), np.ones(todo.size)
-        across = np.zeros(todo.size, dtype=bool)
-        done = np.zeros(todo.size, dtype=bool)
-        active = np.arange(todo.size)
-        # a ray on the road for max_m crosses at most this many normals (|κ|·w/2 < 1)
-        n_march = min(n_rows, int(math.ceil(max_m / tab.ds_m / (1.0 - self.max_curvature_per_m * half))) + 2)
-        offset, chunk = 0, 128
-        while active.size and offset < n_march:
-            r = todo[active]
-            sg = sgn[r, None]
-            # columns are three laps long and start is in the middle lap: no modulo needed
-            rows = start[r, None] + sg * np.arange(offset, min(offset + chunk, n_march))
-            tx, ty = cos_h[rows], sin_h[rows]
-            qx, qy = ex[r, None], ey[r, None]
-            e_t = qx * tx + qy * ty
-            e_n = qy * tx - qx * ty
-            with np.errstate(divide="ignore", invalid="ignore"):
-                d = (c_t[rows] - x[r, None] * tx - y[r, None] * ty) / e_t
-            lat = y[r, None] * tx - x[r, None] * ty - c_n[rows] + d * e_n
-            turned = sg * e_t <= 1e-9
-            stop = turned | (np.abs(lat) > half) | (d >= max_m)
-            hit = np.flatnonzero(stop.any(axis=1))
-            fc = np.argmax(stop[hit], axis=1)
-            prev = np.maximum(fc - 1, 0)
-            h = active[hit]
-            d0[h] = np.where(fc > 0, d[hit, prev], d1[h])
-            l0[h] = np.where(fc > 0, lat[hit, prev], l1[h])
-            d1[h], l1[h], en1[h] = d[hit, fc], lat[hit, fc], e_n[hit, fc]
-            across[h] = turned[hit, fc]
-            done[h] = True
-            miss = np.ones(active.size, dtype=bool)
-            miss[hit] = False
-            d1[active[miss]] = d[miss, -1]
-            l1[active[miss]] = lat[miss, -1]
-            active = active[miss]
-            offset += chunk
-            chunk = min(4 * chunk, 2048)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            # the lateral offset is linear between two normals: where it reaches the edge
-            frac = np.clip((np.sign(l1) * half - l0) / (l1 - l0), 0.0, 1.0)
-            crossing = np.where(np.abs(l1) > half, d0 + frac * (d1 - d0), max_m)
-            # a ray turned across the track leaves through the edge it heads for, as on
-            # a straight from the last normal it crossed
-            en = np.where(np.abs(en1) < 1e-9, 1e-9, en1)
-            sideways = d0 + (np.sign(en) * half - l0) / en
-        lrs = np.where(across, sideways, crossing)
-        result[todo] = np.clip(np.where(done, lrs, d1), 0.0, max_m)
-        return result
-
-    def _march_ray_scalar(self, x: float, y: float, psi: float, s_car: float, lat_car: float,
-                          head_car: float, max_m: float) -> float:
-        """Return Lrs for one ray: ``_march_rays`` on 1-D chunks, fewer numpy calls."""
-        half = self.width_m / 2.0
-        if abs(lat_car) > half:
-            return 0.0
-        tab = self._table
-        n_rows = tab.x_m.size - 1
-        cos_h, sin_h, c_t, c_n = self._ray_columns
-        ex, ey = math.cos(psi), math.sin(psi)
-        sg = 1 if math.cos(psi - head_car) >= 0.0 else -1
-        f = (s_car % tab.length_m) / tab.ds_m
-        start = n_rows + (math.floor(f) + 1 if sg > 0 else math.ceil(f) - 1)
-        d_last, l_last = 0.0, lat_car
-        offset, chunk = 0, 256
-        while offset < n_rows:
-            rows = np.arange(start + sg * offset, start + sg * min(offset + chunk, n_rows), sg)
-            tx, ty = cos_h[rows], sin_h[rows]
-            e_t = ex * tx + ey * ty
-            e_n = ey * tx - ex * ty
-            with np.errstate(divide="ignore", invalid="ignore"):
-                d = (c_t[rows] - x * tx - y * ty) / e_t
-            lat = y * tx - x * ty - c_n[rows] + d * e_n
-            stop = (sg * e_t <= 1e-9) | (np.abs(lat) > half) | (d >= max_m)
-            k = int(np.argmax(stop))
-            if stop[k]:
-                d0, l0 = (float(d[k - 1]), float(lat[k - 1])) if k > 0 else (d_last, l_last)
-                d1, l1 = float(d[k]), float(lat[k])
-                if sg * e_t[k] <= 1e-9:
-                    en = float(e_n[k])
-                    if abs(en) < 1e-9:
-                        en = math.copysign(1e-9, en)
-                    lrs = d0 + (math.copysign(half, en) - l0) / en
-                elif abs(l1) > half:
-                    frac = min(max((math.copysign(half, l1) - l0) / (l1 - l0), 0.0), 1.0)
-                    lrs = d0 + frac * (d1 - d0)
-                else:
-                    lrs = max_m
-                return min(max(lrs, 0.0), max_m)
-            d_last, l_last = float(d[-1]), float(lat[-1])
-            offset += chunk
-            chunk = min(4 * chunk, 4096)
-        return min(d_last, max_m)
-
-    def _march_ray_slices(self, x: float, y: float, psi: float, s_car: float, lat_car: float,
-                          head_car: float, max_m: float) -> float:
-        """Return Lrs for one ray: ``_march_ray_scalar`` with the rows read as slices.
-
-        Same products, sums and stop test as ``_march_rays`` term by term, so every row's
-        (d, lateral) is the same float as there; slices avoid the index arrays.
-        """
-        half = self.width_m / 2.0
-        if abs(lat_car) > half:
-            return 0.0
-        tab = self._table
-        n_rows = tab.x_m.size - 1
-        cos_h, sin_h, c_t, c_n = self._ray_columns
-        ex, ey = math.cos(psi), math.sin(psi)
-        sg = 1 if math.cos(psi - head_car) >= 0.0 else -1
-        f = (s_car % tab.length_m) / tab.ds_m
-        start = n_rows + (math.floor(f) + 1 if sg > 0 else math.ceil(f) - 1)
-        d_last, l_last = 0.0, lat_car
-        offset, chunk = 0, 512
-        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-            while offset < n_rows:
-                end = min(offset + chunk, n_rows)
-                if sg > 0:
-                    rows = slice(start + offset, start + end)
-                else:  # columns are three laps long: the last row is >= 0
-                    stop_row = start - end
-                    rows = slice(start - offset, stop_row if stop_row >= 0 else None, -1)
-                tx, ty = cos_h[rows], sin_h[rows]
-                e_t = ex * tx + ey * ty
-                e_n = ey * tx - ex * ty
-                d = (c_t[rows] - x * tx - y * ty) / e_t
-                lat = y * tx - x * ty - c_n[rows] + d * e_n
-                # sg·e_t <= 1e-9 (sg = ±1, so the negation is exact)
-                turned = e_t <= 1e-9 if sg > 0 else e_t >= -1e-9
-                stop = turned | (np.abs(lat) > half) | (d >= max_m)
-                k = int(stop.argmax())
-                if stop[k]:
-                    d0, l0 = (float(d[k - 1]), float(lat[k - 1])) if k > 0 else (d_last, l_last)
-                    d1, l1 = float(d[k]), float(lat[k])
-                    if turned[k]:
-                        en = float(e_n[k])
-                        if abs(en) < 1e-9:
-                            en = math.copysign(1e-9, en)
-                        lrs = d0 + (math.copysign(half, en) - l0) / en
-                    elif abs(l1) > half:
-                        frac = min(max((math.copysign(half, l1) - l0) / (l1 - l0), 0.0), 1.0)
-                        lrs = d0 + frac * (d1 - d0)
-                    else:
-                        lrs = max_m
-                    return min(max(lrs, 0.0), max_m)
-                d_last, l_last = float(d[-1]), float(lat[-1])
-                offset = end
-                chunk = 4096
-        return min(d_last, max_m)
-
-    @functools.cached_property
-    def _cos_heading(self) -> np.ndarray:
-        return _readonly(np.cos(self._table.heading_rad))
-
-    @functools.cached_property
-    def _sin_heading(self) -> np.ndarray:
-        return _readonly(np.sin(self._table.heading_rad))
-
-    @functools.cached_property
-    def _scalar_rows(self) -> tuple[list[float], ...]:
-        """Table columns as Python lists for the float path of ``project``."""
-        tab = self._table
-        return (tab.x_m.tolist(), tab.y_m.tolist(), tab.heading_rad.tolist(),
-                tab.curvature_per_m.tolist(), self._cos_heading.tolist(),
-                self._sin_heading.tolist())
-
-    @functools.cached_property
-    def _ray_columns(self) -> tuple[np.ndarray, ...]:
-        """Row tangent (cos, sin), c·t and c·n (c position, n left normal), three laps long."""
-        tab = self._table
-        c, s = self._cos_heading, self._sin_heading
-        cols = (c, s, tab.x_m * c + tab.y_m * s, tab.y_m * c - tab.x_m * s)
-        return tuple(_readonly(np.tile(col[:-1], 3)) for col in cols)
+    def _nearest_s(self, x: ArrayLike, y: ArrayLike) -> np.ndarray:
+        """Return the arc length of the table row nearest to (x, y): a global projection's start."""
+        points = (x, y) if np.ndim(x) == 0 else np.stack([x, y], axis=-1)
+        _, idx = self._kdtree.query(points)
+        return np.asarray(idx, dtype=float) * self._table.ds_m
 
     @functools.cached_property
     def _kdtree(self) -> cKDTree:
         tab = self._table
         return cKDTree(np.stack([tab.x_m[:-1], tab.y_m[:-1]], axis=-1))
-
-    @functools.cached_property
-    def _abs_curvature_levels(self) -> np.ndarray:
-        """Sparse table of |κ| maxima: ``[j, i]`` is the max over rows [i, i + 2**j), two laps long."""
-        k = np.abs(self._table.curvature_per_m[:-1])
-        n = k.size
-        base = np.concatenate([k, k, k[:1]])
-        levels = [base]
-        width = 1
-        while 2 * width <= n + 1:
-            prev = levels[-1]
-            nxt = prev.copy()
-            nxt[:-width] = np.maximum(prev[:-width], prev[width:])
-            levels.append(nxt)
-            width *= 2
-        return _readonly(np.stack(levels))
 
 
 # --------------------------------------------------------------------------------------
@@ -776,7 +469,7 @@ def _validated_checkpoints(points) -> tuple[tuple[float, float], ...]:
     return tuple((float(px), float(py)) for px, py in arr)
 
 
-def _build_centreline(points: np.ndarray, spacing_m: float = TABLE_SPACING_M) -> _CentrelineTable:
+def _build_centreline(points: np.ndarray, spacing_m: float = TABLE_SPACING_M) -> CentrelineTable:
     """Return the arc-length table of the periodic cubic spline through ``points``.
 
     The spline (§4.1: each section a cubic in X and Y) is parametrised by cumulative chord
@@ -824,7 +517,7 @@ def _build_centreline(points: np.ndarray, spacing_m: float = TABLE_SPACING_M) ->
     curvature = (v[:, 0] * a[:, 1] - v[:, 1] * a[:, 0]) / np.hypot(v[:, 0], v[:, 1]) ** 3
     xy[-1] = xy[0]
     curvature[-1] = curvature[0]
-    return _CentrelineTable(ds, length, _readonly(xy[:, 0].copy()), _readonly(xy[:, 1].copy()),
+    return CentrelineTable(ds, length, _readonly(xy[:, 0].copy()), _readonly(xy[:, 1].copy()),
                             _readonly(heading), _readonly(curvature))
 
 
@@ -869,21 +562,15 @@ def _segments_cross(p1, p2, q1, q2) -> np.ndarray:
     return (d1 * d2 < 0) & (d3 * d4 < 0)
 
 
-def _hermite_basis(t):
-    """Return the cubic Hermite basis (h00, h10, h01, h11) at fraction t."""
-    t2 = t * t
-    omt = 1.0 - t
-    return (1.0 + 2.0 * t) * omt * omt, t * omt * omt, t2 * (3.0 - 2.0 * t), t2 * (t - 1.0)
+def _flat(a: ArrayLike) -> tuple[np.ndarray, tuple[int, ...]]:
+    """Return ``a`` as a fresh contiguous flat float64 array (what the batch kernels take) and its shape."""
+    arr = np.array(a, dtype=np.float64)
+    return arr.ravel(), arr.shape
 
 
-def _wrap_angle(a) -> np.ndarray:
-    """Return angles wrapped to [-π, π)."""
-    return np.mod(np.asarray(a) + np.pi, 2.0 * np.pi) - np.pi
-
-
-def _wrap_angle_float(a: float) -> float:
-    """Return one angle wrapped to [-π, π)."""
-    return (a + math.pi) % (2.0 * math.pi) - math.pi
+def _shaped(flat: np.ndarray, shape: tuple[int, ...]) -> np.ndarray:
+    """Return a batch kernel's flat output in the query's shape (a numpy scalar for a scalar)."""
+    return flat.reshape(shape)[()]
 
 
 def _readonly(a: np.ndarray) -> np.ndarray:

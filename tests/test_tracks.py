@@ -1,15 +1,24 @@
-"""Tests of hev_gym/tracks.py and the bundled tracks/*.json (thesis §4.1, §4.3, Part II §3.4)."""
+"""Tests of hev_gym/tracks.py, its kernel hev_gym/kernels/track.py and the bundled
+tracks/*.json (thesis §4.1, §4.3, Part II §3.4)."""
 
 from __future__ import annotations
 
+import ast
+import copy
 import json
 import math
+import os
 import pickle
+import subprocess
+import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 from hev_gym import tracks as T
+from hev_gym.kernels import track as kt
+from hev_gym.kernels.jit import jit
 from hev_gym.tracks import (
     MIN_TURN_RADIUS_M,
     STRAIGHT_RADIUS_M,
@@ -101,6 +110,11 @@ def point_at(track: Track, s, lateral):
     return x - lateral * np.sin(h), y + lateral * np.cos(h)
 
 
+def wrap(a):
+    """Return angles wrapped to [-π, π)."""
+    return np.mod(np.asarray(a) + np.pi, 2.0 * np.pi) - np.pi
+
+
 def write_json(tmp_path, name: str, data) -> str:
     path = tmp_path / name
     path.write_text(data if isinstance(data, str) else json.dumps(data), encoding="utf-8")
@@ -151,8 +165,8 @@ def test_circle_position_and_heading_are_the_circle():
     x, y = track.position(s)
     np.testing.assert_allclose(np.hypot(x, y), 50.0, atol=1e-3)
     # counter-clockwise: heading is the polar angle + 90°
-    expected = T._wrap_angle(np.arctan2(y, x) + np.pi / 2)
-    err = T._wrap_angle(track.heading_rad(s) - expected)
+    expected = wrap(np.arctan2(y, x) + np.pi / 2)
+    err = wrap(track.heading_rad(s) - expected)
     assert np.max(np.abs(err)) < 1e-4
     # the arc-length table is uniform: chords of 1 m steps are 1 m long
     xs, ys = track.position(np.arange(0.0, 300.0, 1.0))
@@ -165,7 +179,7 @@ def test_queries_are_periodic():
     for shift in (track.length_m, -track.length_m, 3 * track.length_m):
         np.testing.assert_allclose(track.position(s + shift), track.position(s), atol=1e-7)
         np.testing.assert_allclose(track.curvature_per_m(s + shift), track.curvature_per_m(s), atol=1e-9)
-        dh = T._wrap_angle(track.heading_rad(s + shift) - track.heading_rad(s))
+        dh = wrap(track.heading_rad(s + shift) - track.heading_rad(s))
         assert np.max(np.abs(dh)) < 1e-9
 
 
@@ -212,20 +226,21 @@ def test_project_round_trip_with_lateral_offsets(name):
     x, y = point_at(track, s0, lat0)
     # global search
     s, lat, heading = track.project(x, y)
-    ds = T._wrap_angle((s - s0) / track.length_m * 2 * np.pi) * track.length_m / (2 * np.pi)
+    ds = wrap((s - s0) / track.length_m * 2 * np.pi) * track.length_m / (2 * np.pi)
     assert np.max(np.abs(ds)) < 1e-6
     assert np.max(np.abs(lat - lat0)) < 1e-6
-    assert np.max(np.abs(T._wrap_angle(heading - track.heading_rad(s0)))) < 1e-6
+    assert np.max(np.abs(wrap(heading - track.heading_rad(s0)))) < 1e-6
     # local search from a hint a few metres off, vectorised and scalar
     hint = s0 + rng.uniform(-4.0, 4.0, 400)
     s_h, lat_h, _ = track.project(x, y, hint)
     assert np.max(np.abs(s_h - s0)) < 1e-6
     assert np.max(np.abs(lat_h - lat0)) < 1e-6
     for k in range(0, 400, 40):
+        # one kernel serves both: the scalar query is the vector's element bit for bit
         sk, latk, hk = track.project(float(x[k]), float(y[k]), float(hint[k]))
-        assert sk == pytest.approx(s_h[k], abs=1e-8)
-        assert latk == pytest.approx(lat_h[k], abs=1e-8)
-        assert abs(T._wrap_angle(hk - track.heading_rad(s0[k]))) < 1e-6
+        assert (sk, latk, hk) == (s_h[k], lat_h[k], track.project(x, y, hint).heading_rad[k])
+        assert track.project_scalar(float(x[k]), float(y[k]), float(hint[k])) == (sk, latk, hk)
+        assert abs(wrap(hk - track.heading_rad(s0[k]))) < 1e-6
 
 
 def test_project_sign_left_is_positive():
@@ -305,7 +320,8 @@ def test_roadside_distance_random_rays_scalar_equals_vector_and_brute_force():
     vec = track.roadside_distance(x, y, psi, s0)
     for k in range(12):
         scalar = track.roadside_distance(float(x[k]), float(y[k]), float(psi[k]), float(s0[k]))
-        assert float(scalar) == pytest.approx(vec[k], abs=1e-9)
+        assert float(scalar) == vec[k]
+        assert track.roadside_distance_scalar(float(x[k]), float(y[k]), float(psi[k]), float(s0[k])) == vec[k]
         if k < 4:
             ref = brute_force_lrs(track, float(x[k]), float(y[k]), float(psi[k]), 300.0)
             assert vec[k] == pytest.approx(ref, abs=0.02)
@@ -574,10 +590,14 @@ def test_road_geometry_is_checked():
 def test_track_pickles_and_hashes():
     track = load_track("reference")
     track.roadside_distance(0.0, 0.0, 0.0)  # fill the caches first
-    again = pickle.loads(pickle.dumps(track))
-    assert again == track and hash(again) == hash(track)
+    assert "tables" in vars(track)
     s = np.linspace(0, 900, 50)
-    np.testing.assert_array_equal(again.curvature_per_m(s), track.curvature_per_m(s))
+    for again in (pickle.loads(pickle.dumps(track)), copy.deepcopy(track)):
+        assert again == track and hash(again) == hash(track)
+        np.testing.assert_array_equal(again.curvature_per_m(s), track.curvature_per_m(s))
+        # the copied tables keep their numba type: the fixed-type scalar calls take them
+        assert again.project_scalar(3.0, 0.5, 1.0) == track.project_scalar(3.0, 0.5, 1.0)
+        assert again.roadside_distance_scalar(3.0, 0.5, 0.1, 1.0) == track.roadside_distance_scalar(3.0, 0.5, 0.1, 1.0)
     assert "reference" in repr(track)
 
 
@@ -608,3 +628,134 @@ def test_close_stretches_are_detected():
     assert track.road_problems() == []
     assert T._stretches_too_close(track, 2 * track.width_m) is not None
     assert T._stretches_too_close(track, 6.0) is None
+
+
+# ---------------------------------------------------------------------------------------
+# the compiled kernel (hev_gym/kernels/track.py): the one copy of every query
+# ---------------------------------------------------------------------------------------
+
+# (x, y, heading, s_hint, then project's s, lateral, heading, roadside_distance,
+# turn_radius_ahead(s, 120 m), heading_at(s + 20 m), curvature_at(s + 7 m)) on the
+# reference track at s = 0, 123.4, 300, 455.5, 612.25 and 899 m, as given by the track
+# queries before they moved into the kernel (numpy and float twins of each query)
+REFERENCE_QUERIES = [
+    (-0.014481179255833997, 0.39973778336224414, 0.056210861060638426, 1.5, 1.2030409373369301e-14,
+     0.4, 0.03621086106063842, 45.8355384177577, 1406.8919239741456, 0.022732957316486502,
+     -0.0006859045843398358),
+    (123.36744985118209, -0.7131732962725608, 0.08550896280413803, 124.9, 123.40000000000003,
+     -1.1999999999999993, -0.014491037195861978, 32.105969967964676, 2030.6977105214523,
+     -0.014358253434702206, -1.1002923249023315e-05),
+    (293.60351762274274, 18.387455678664743, 1.017416279698829, 301.5, 299.99999999999795,
+     -7.887764344374356e-14, 1.0674162796987794, 11.50560968596471, 14.30064127246338,
+     1.4921444387118097, 0.02065586120696366),
+    (208.48736898457625, 121.7864474946514, 3.1963340910591302, 457.0, 455.50000000010743,
+     1.4999999999999891, 2.8963340910603295, 1.7444259796580504, 89.57347614163993,
+     3.0450901538490216, 0.008297036098341669),
+    (52.56457954918438, 133.71569782953708, 3.1093321172011965, 613.75, 612.2499999999999,
+     -0.6999999999999921, 3.1093321172011965, 60.904853194650315, 50.88488464616704,
+     3.1145785045275662, 0.00026247266130925766),
+    (-1.2422910717455142, 0.8552107936263674, 0.016710988537922872, 900.5, 899.0000000000252,
+     0.9, 0.03671098853791932, 109.89341006268295, 1406.8919239741456, 0.023503468627851465,
+     -0.0006903562751607868),
+]
+
+
+@pytest.mark.parametrize("row", REFERENCE_QUERIES, ids=[f"s{k}" for k in range(len(REFERENCE_QUERIES))])
+def test_kernel_reproduces_the_reference_queries(row):
+    x, y, psi, hint, s, lat, head, lrs, rturn, head_ahead, kappa = row
+    tt = load_track("reference").tables
+    s0 = hint - 1.5
+    got = kt.project(tt, x, y, hint)
+    np.testing.assert_allclose(got, (s, lat, head), rtol=0.0, atol=1e-12)
+    assert kt.roadside_distance(tt, x, y, psi, hint, 300.0) == pytest.approx(lrs, abs=1e-12)
+    assert kt.turn_radius_ahead(tt, s0, 120.0) == pytest.approx(rturn, rel=1e-12)
+    assert kt.heading_at(tt, s0 + 20.0) == pytest.approx(head_ahead, abs=1e-12)
+    assert kt.curvature_at(tt, s0 + 7.0) == pytest.approx(kappa, abs=1e-15)
+
+
+def test_kernel_is_what_the_track_methods_call():
+    track = load_track("city")
+    tt = track.tables
+    assert track.tables is tt  # built once per track
+    rng = np.random.default_rng(2)
+    s = rng.uniform(-100.0, 2 * track.length_m, 64)
+    lat = rng.uniform(-1.9, 1.9, 64)
+    x, y = point_at(track, s, lat)
+    psi = track.heading_rad(s) + rng.uniform(-0.2, 0.2, 64)
+    horizon = rng.uniform(0.0, 400.0, 64)
+    proj = track.project(x, y, s + 1.0)
+    px, py = track.position(s)
+    point = track.look_ahead(s, 10.0)
+    for k in range(64):
+        assert kt.project(tt, x[k], y[k], s[k] + 1.0) == (proj.s_m[k], proj.lateral_m[k], proj.heading_rad[k])
+        assert kt.position_at(tt, s[k]) == (px[k], py[k])
+        assert kt.heading_at(tt, s[k] + 10.0) == point.heading_rad[k] == track.heading_rad_scalar(s[k] + 10.0)
+        assert kt.curvature_at(tt, s[k] + 10.0) == point.curvature_per_m[k] == track.curvature_per_m_scalar(s[k] + 10.0)
+        assert (kt.turn_radius_ahead(tt, s[k], horizon[k]) == track.turn_radius_ahead(s, horizon)[k]
+                == track.turn_radius_ahead_scalar(s[k], horizon[k]))
+        assert (kt.roadside_distance(tt, x[k], y[k], psi[k], s[k], 120.0)
+                == track.roadside_distance(x, y, psi, s, max_m=120.0)[k]
+                == track.roadside_distance_scalar(x[k], y[k], psi[k], s[k], 120.0))
+        s_car, lat_car, head_car = kt.project(tt, x[k], y[k], s[k])
+        assert kt.march_ray(tt, x[k], y[k], psi[k], s_car, lat_car, head_car, 120.0) == \
+            kt.roadside_distance(tt, x[k], y[k], psi[k], s[k], 120.0)
+
+
+@jit
+def _compiled_caller(tt, x_m, y_m, heading_rad, s_hint_m):
+    """A compiled loop's view of the kernel: every query called from numba code."""
+    s, lat, head = kt.project(tt, x_m, y_m, s_hint_m)
+    px, py = kt.position_at(tt, s)
+    return (s, lat, head, kt.heading_at(tt, s + 5.0), kt.curvature_at(tt, s + 5.0), px, py,
+            kt.turn_radius_ahead(tt, s, 80.0), kt.roadside_distance(tt, x_m, y_m, heading_rad, s, 300.0))
+
+
+def test_kernel_is_callable_from_compiled_code():
+    track = load_track("reference")
+    x, y = point_at(track, 455.5, 1.0)
+    psi = float(track.heading_rad(455.5)) + 0.1
+    got = _compiled_caller(track.tables, float(x), float(y), psi, 454.0)
+    s, lat, head = track.project_scalar(float(x), float(y), 454.0)
+    assert got[:3] == (s, lat, head)
+    assert got[3:] == (track.heading_rad_scalar(s + 5.0), track.curvature_per_m_scalar(s + 5.0),
+                       *(float(v) for v in track.position(s)), track.turn_radius_ahead_scalar(s, 80.0),
+                       track.roadside_distance_scalar(float(x), float(y), psi, s))
+
+
+def test_kernel_imports_no_scipy():
+    # the kernel imports only math, typing, numpy and the kernel package (the k-d tree of
+    # a global projection stays in hev_gym.tracks)
+    tree = ast.parse(Path(kt.__file__).read_text(encoding="utf-8"))
+    names = {a.name for n in ast.walk(tree) if isinstance(n, ast.Import) for a in n.names}
+    names |= {n.module for n in ast.walk(tree) if isinstance(n, ast.ImportFrom)}
+    assert {m for m in names if not m.startswith("hev_gym.kernels.")} == {
+        "__future__", "math", "typing", "numpy"}
+
+
+_PLAIN_PYTHON = """
+import json
+import numpy as np
+from hev_gym.tracks import load_track
+track = load_track("reference")
+s = np.linspace(-20.0, 950.0, 9)
+x, y = track.position(s)
+x = x + 0.3
+psi = track.heading_rad(s) + 0.05
+out = [track.project(x, y, s + 1.0), track.project(x, y), track.heading_rad(s),
+       track.curvature_per_m(s), track.turn_radius_ahead(s, 150.0),
+       track.roadside_distance(x, y, psi, s), track.roadside_distance(x, y, psi),
+       [track.roadside_distance_scalar(float(x[0]), float(y[0]), float(psi[0]), float(s[0]))]]
+print(json.dumps([np.ravel(o).tolist() for o in out]))
+"""
+
+
+def test_plain_python_kernel_gives_the_compiled_results():
+    def run(disable: str) -> list:
+        env = {**os.environ, "NUMBA_DISABLE_JIT": disable}
+        proc = subprocess.run([sys.executable, "-c", _PLAIN_PYTHON], check=True, capture_output=True,
+                              text=True, env=env)
+        return json.loads(proc.stdout)
+
+    plain, fast = run("1"), run("0")
+    for a, b in zip(plain, fast, strict=True):
+        np.testing.assert_allclose(a, b, rtol=0.0, atol=1e-12)

@@ -14,6 +14,9 @@ Modules (imports go downward only; none loads gymnasium, mujoco or scipy):
 - ``chassis``: aero (96)-(99); the 1-D road loads (2)(9)(96), effective mass (90) and
   step (1); the point single-track step (4)(5); the MuJoCo chassis's forces and its
   physics-step loop around the C ``mj_step``.
+- ``track``: the track geometry of §4.1-§4.3: centreline position, heading and curvature
+  at s, the projection (εsc, σt of (10)), Rturn (13)(15) and Lrs (13), over a per-track
+  ``TrackTables`` (the arc-length table of ``hev_gym.tracks``).
 - ``driver``: the thesis's driver (§4): steering (10) (PID on the lateral error, PD on
   the heading error at the look-ahead point, curvature feed-forward) and pedal (11)-(16)
   (stopping and security distances, throttle ramp, braking to vturn); its
