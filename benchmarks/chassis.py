@@ -6,7 +6,8 @@ replayed on each chassis with the env's decision step (0.1 s) and a finer 0.01 s
 step. The MuJoCo floor is bare ``mj_step`` on the same model without our forces
 (``MujocoChassis.floor_realtime_factor``), measured in the same run.
 
-Goals: point chassis ≥ 1000× real time; MuJoCo ≥ 50× (then 200×) for the whole env.
+SPEC §10 goals for the whole env: point chassis ≥ 2000× real time; MuJoCo ≥ 200× and
+≥ 50 % of the floor.
 Run: ``.venv/bin/python benchmarks/chassis.py [--json] [--vehicle NAME]``.
 """
 
@@ -90,7 +91,7 @@ if __name__ == "__main__":
     else:
         print(f"point chassis   {r['chassis_point_realtime_factor']:8.0f} x real time "
               f"(0.1 s calls; {r['chassis_point_realtime_factor_10ms']:.0f} x at 0.01 s; "
-              f"goal >= 1000)")
+              f"goal >= 2000)")
         print(f"mujoco chassis  {r['chassis_mujoco_realtime_factor']:8.1f} x real time "
               f"(0.1 s calls; {r['chassis_mujoco_realtime_factor_10ms']:.1f} x at 0.01 s)")
         print(f"mujoco floor    {r['mujoco_floor_realtime_factor']:8.1f} x real time "

@@ -4,7 +4,7 @@ Measured in the same run, so the ratios compare like with like:
 - the full MuJoCo lap (driver + A-ECMS + powertrain + MuJoCo chassis with analytic tyres);
 - bare ``mj_step`` of the same MuJoCo model without our forces (the floor);
 - the full point-chassis lap.
-Goals: MuJoCo ≥ 50× (then 200×), point ≥ 1000×.
+SPEC §10 goals: MuJoCo ≥ 200× and ≥ 50 % of the floor, point ≥ 2000×.
 Run: ``.venv/bin/python benchmarks/lap.py [--json] [--vehicle NAME]``.
 """
 
@@ -48,7 +48,7 @@ if __name__ == "__main__":
     if "--json" in sys.argv:
         print(json.dumps(r))
     else:
-        print(f"lap_mujoco_realtime_factor   {r['lap_mujoco_realtime_factor']:8.1f}x  (goal >= 50, then 200)")
+        print(f"lap_mujoco_realtime_factor   {r['lap_mujoco_realtime_factor']:8.1f}x  (goal >= 200)")
         print(f"mujoco_floor_realtime_factor {r['mujoco_floor_realtime_factor']:8.1f}x  (bare mj_step, same model)")
-        print(f"  full lap / floor           {r['lap_mujoco_over_floor']:8.3f}")
-        print(f"lap_point_realtime_factor    {r['lap_point_realtime_factor']:8.1f}x  (goal >= 1000)")
+        print(f"  full lap / floor           {r['lap_mujoco_over_floor']:8.3f}   (goal >= 0.5)")
+        print(f"lap_point_realtime_factor    {r['lap_point_realtime_factor']:8.1f}x  (goal >= 2000)")

@@ -1,4 +1,4 @@
-"""Benchmark: wall time of the design loop (SPEC §5), goal ≤ 5 min:
+"""Benchmark: wall time of the design loop (SPEC §5), SPEC §10 goal ≤ 30 s:
 
     hev-gym optimize --alpha 1 --params thesis125 --popsize 12 --generations 10 --chassis point --workers 2
 
@@ -21,7 +21,7 @@ from pathlib import Path
 
 from hev_gym.design.cli import add_optimize_parser, cmd_optimize
 
-GOAL_S = 300.0
+GOAL_S = 30.0
 ARGV = ["optimize", "--alpha", "1", "--params", "thesis125", "--popsize", "12", "--generations", "10",
         "--chassis", "point", "--workers", "2", "--quiet", "--json"]
 

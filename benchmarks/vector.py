@@ -1,6 +1,6 @@
 """HEVCycle-v0 speed: vector-env steps per second and the single env's UDDS wall time.
 
-    .venv/bin/python benchmarks/vector.py [--num-envs 1024] [--steps 20] [--json]
+    .venv/bin/python benchmarks/vector.py [--num-envs 1024] [--steps 20] [--json] [--vector-only]
 
 Measures, in one run:
 
@@ -9,6 +9,12 @@ Measures, in one run:
   ``inner_dt`` = 0.1 s (10 powertrain sub-steps per env step); also with the A-ECMS
   policy (one (N, 41) solve per step), and with ``inner_dt`` = 1 s (one sub-step per env
   step, the FASTSim resolution). SPEC §10 goal: 1e6 env steps/s at N = 1024.
+  ``--vector-only`` measures only this figure and the process's peak RSS
+  (``vector_peak_MiB``, SPEC §10 goal ≤ 300 MiB; ``hev-gym bench`` runs it so in a
+  subprocess of its own).
+* ``vector_steps_per_s_n1``: env steps per wall second of one ``gym.make("HEVCycle-v0")``
+  env (the Gymnasium wrappers included) on UDDS with a constant split, over a whole
+  episode.
 * ``cycle_udds_wall_s``: one full UDDS episode of the single env with ``AECMSPolicy``,
   ``fastsim_udds_wall_s`` the FASTSim 3 2016 Prius on the same UDDS in the same run (when
   fastsim is installed) and their ratio (SPEC §10 goal ≤ 1.0).
@@ -51,6 +57,26 @@ def vector_steps_per_s(num_envs: int, steps: int, inner_dt: float, policy: bool)
     return num_envs * steps / (time.perf_counter() - t0)
 
 
+def single_env_steps_per_s(episodes: int = 1) -> float:
+    """Return env steps per wall second of one gym.make HEVCycle-v0 env on UDDS, constant
+    split, over whole episodes (after one warm-up step; resets not timed)."""
+    env = gym.make("HEVCycle-v0", cycle="UDDS", control="split")
+    const = np.array([0.5], dtype=np.float32)
+    env.reset(seed=0)
+    env.step(const)  # warm-up
+    steps, wall = 0, 0.0
+    for _ in range(episodes):
+        t0 = time.perf_counter()
+        while True:
+            _, _, term, trunc, _ = env.step(const)
+            steps += 1
+            if term or trunc:
+                break
+        wall += time.perf_counter() - t0
+        env.reset()
+    return steps / wall
+
+
 def single_udds_wall_s() -> tuple[float, dict]:
     """Return (wall time of one UDDS episode with A-ECMS, its last info)."""
     env = gym.make("HEVCycle-v0", cycle="UDDS", control="split")
@@ -87,13 +113,26 @@ def main(argv: list[str] | None = None) -> dict:
     ap.add_argument("--num-envs", type=int, default=1024)
     ap.add_argument("--steps", type=int, default=20)
     ap.add_argument("--json", action="store_true")
+    ap.add_argument("--vector-only", action="store_true",
+                    help="only vector_steps_per_s (constant split) and the peak RSS")
     args = ap.parse_args(argv)
     n = args.num_envs
+    if args.vector_only:
+        from hev_gym.bench import peak_rss_MiB
+
+        before = peak_rss_MiB()  # the interpreter with numpy, gymnasium, numba and hev_gym
+        out = {"num_envs": n,
+               "vector_steps_per_s": vector_steps_per_s(n, args.steps, 0.1, policy=False),
+               "vector_peak_MiB": peak_rss_MiB(),
+               "vector_peak_before_env_MiB": before}
+        print(json.dumps(out) if args.json else "\n".join(f"{k:20s} {v:.4g}" for k, v in out.items()))
+        return out
     out = {
         "num_envs": n,
         "vector_steps_per_s": vector_steps_per_s(n, args.steps, 0.1, policy=False),
         "vector_aecms_steps_per_s": vector_steps_per_s(n, args.steps, 0.1, policy=True),
         "vector_inner_dt_1s_steps_per_s": vector_steps_per_s(n, args.steps, 1.0, policy=False),
+        "vector_steps_per_s_n1": single_env_steps_per_s(),
     }
     wall, info = single_udds_wall_s()
     fsim = fastsim_udds_wall_s()
