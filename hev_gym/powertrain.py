@@ -19,12 +19,11 @@ fuel, gear and its shift timer, A-ECMS equivalence factor, the audit's energies)
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike
 
-from hev_gym.constants import GASOLINE_LHV_J_KG
 from hev_gym.kernels import powertrain as pk
 from hev_gym.kernels.tables import CLUTCH_EFFICIENCY, powertrain_tables
 from hev_gym.psd import saturate_split
@@ -246,22 +245,100 @@ def _check_dt(dt_s: float) -> None:
         raise ValueError(f"dt_s={dt_s!r} must be > 0 s")
 
 
-@dataclass
-class PowertrainState:
-    """The powertrain's memory between steps."""
+_ENERGY_NAMES = (
+    "fuel", "electrochemical", "wheel", "wheel_positive", "regen", "friction_brake",
+    *(f"loss_{k}" for k in LOSS_NAMES),
+)
+_ENERGY_INDEX = {k: pk.P_E_FUEL + i for i, k in enumerate(_ENERGY_NAMES)}
+_WHOLE = frozenset(("gear", "target_gear"))
 
-    soc: float
-    gear: int = 1
-    time_s: float = 0.0
-    fuel_used_kg: float = 0.0
-    last_throttle: float = 0.0
-    shift_timer_s: float = 0.0
-    target_gear: int = 1
-    s: float = 2.5
-    s_prev: float = 2.5
-    s_prev2: float = 2.5
-    since_adapt_s: float = 0.0
-    energy_J: dict[str, float] = field(default_factory=dict)
+
+class _EnergyView:
+    """The audit's energies [J] of a :class:`PowertrainState`, read and written by name."""
+
+    __slots__ = ("_values",)
+
+    def __init__(self, values: np.ndarray) -> None:
+        self._values = values
+
+    def __getitem__(self, key: str) -> float:
+        return float(self._values[_ENERGY_INDEX[key]])
+
+    def __setitem__(self, key: str, value: float) -> None:
+        self._values[_ENERGY_INDEX[key]] = value
+
+    def __iter__(self):
+        return iter(_ENERGY_NAMES)
+
+    def __len__(self) -> int:
+        return len(_ENERGY_NAMES)
+
+    def keys(self):
+        """Return the energy names."""
+        return list(_ENERGY_NAMES)
+
+    def items(self):
+        """Return (name, energy [J]) pairs."""
+        return [(k, self[k]) for k in _ENERGY_NAMES]
+
+    def copy(self) -> dict[str, float]:
+        """Return the energies as a plain dict."""
+        return dict(self.items())
+
+
+class PowertrainState:
+    """The powertrain's memory between steps, one float64 row (``kernels.powertrain.POWERTRAIN_STATE``).
+
+    Attributes read and write the row: ``soc``, ``gear``, ``target_gear`` (whole numbers),
+    ``time_s``, ``fuel_used_kg``, ``last_throttle``, ``shift_timer_s``, the A-ECMS
+    factors ``s``, ``s_prev``, ``s_prev2``, ``since_adapt_s``, and ``energy_J`` (by name).
+    The compiled step loops update :attr:`values` in place.
+    """
+
+    __slots__ = ("values",)
+
+    def __init__(self, soc: float, gear: int = 1, s: float = 2.5, s_prev: float = 2.5,
+                 s_prev2: float = 2.5) -> None:
+        self.values = np.zeros(pk.N_POWERTRAIN_STATE)
+        self.values[pk.P_SOC] = soc
+        self.values[pk.P_GEAR] = gear
+        self.values[pk.P_TARGET_GEAR] = gear
+        self.values[pk.P_S] = s
+        self.values[pk.P_S_PREV] = s_prev
+        self.values[pk.P_S_PREV2] = s_prev2
+
+    @property
+    def energy_J(self) -> _EnergyView:
+        """Return the audit's energies [J] by name (``fuel``, ``loss_etm``, ...)."""
+        return _EnergyView(self.values)
+
+    def __getstate__(self) -> np.ndarray:
+        return self.values
+
+    def __setstate__(self, state: np.ndarray) -> None:
+        self.values = state
+
+    def __repr__(self) -> str:
+        fields = ", ".join(f"{k}={getattr(self, k)!r}" for k in _STATE_FIELDS)
+        return f"PowertrainState({fields})"
+
+
+_STATE_FIELDS = pk.POWERTRAIN_STATE[: pk.P_E_FUEL]
+
+
+def _state_property(index: int, whole: bool) -> property:
+    def get(self: PowertrainState) -> float | int:
+        v = self.values[index]
+        return int(v) if whole else float(v)
+
+    def put(self: PowertrainState, value: float) -> None:
+        self.values[index] = value
+
+    return property(get, put)
+
+
+for _i, _name in enumerate(_STATE_FIELDS):
+    setattr(PowertrainState, _name, _state_property(_i, _name in _WHOLE))
 
 
 class FlowRow:
@@ -323,19 +400,13 @@ class Powertrain:
         soc = d.battery.soc_init if soc_init is None else float(soc_init)
         s0 = d.psd.s_init
         self.state = PowertrainState(soc=soc, s=s0, s_prev=s0, s_prev2=s0)
-        self.state.energy_J = {k: 0.0 for k in ("fuel", "electrochemical", "wheel", "wheel_positive", "regen", "friction_brake")}
-        self.state.energy_J.update({f"loss_{k}": 0.0 for k in LOSS_NAMES})
         return self.state
 
     def select_gear(self, wheel_speed_rad_s: float, throttle_pedal: float, brake_pedal: float, dt_s: float) -> int:
         """Return the gear engaged for this step, advancing the 0.1 s shift (§13.1,
         :func:`hev_gym.kernels.powertrain.shift_step`)."""
-        st = self.state
-        st.gear, st.target_gear, st.shift_timer_s = pk.shift_step(
-            self.tables, int(st.gear), int(st.target_gear), float(st.shift_timer_s),
-            float(wheel_speed_rad_s), float(throttle_pedal), float(brake_pedal), float(dt_s),
-        )
-        return st.gear
+        return int(pk.shift_state(self.tables, self.state.values, float(wheel_speed_rad_s),
+                                  float(throttle_pedal), float(brake_pedal), float(dt_s)))
 
     def aecms(self, wheel_speed_rad_s: float, throttle_pedal: float, dt_s: float) -> float:
         """Return the A-ECMS split u* for this step and adapt s every Δt by (24)."""
@@ -375,27 +446,15 @@ class Powertrain:
         return f
 
     def account(self, f: Flows | FlowRow, wheel_speed_rad_s: float, dt_s: float) -> None:
-        """Book one step's flows: energies of the audit, SOC, fuel, last throttle, time."""
-        st = self.state
-        w_w = max(wheel_speed_rad_s, 0.0)
-        fuel = float(f.fuel_rate_kg_s)
-        e = st.energy_J
-        e["fuel"] += GASOLINE_LHV_J_KG * fuel * dt_s
-        e["electrochemical"] += float(f.electrochemical_power_W) * dt_s
-        p_wheel = float(f.axle_torque_Nm) * w_w
-        e["wheel"] += p_wheel * dt_s
-        e["wheel_positive"] += max(p_wheel, 0.0) * dt_s
-        e["regen"] += float(f.regen_axle_Nm) * w_w * dt_s
-        e["friction_brake"] += (
-            2.0 * (float(f.front_brake_per_wheel_Nm) + float(f.rear_brake_per_wheel_Nm)) * w_w * dt_s
-        )
-        losses = f.losses_W
-        for k in LOSS_NAMES:
-            e[f"loss_{k}"] += float(losses[k]) * dt_s
-        st.soc = float(f.soc_next)
-        st.fuel_used_kg += fuel * dt_s
-        st.last_throttle = float(f.throttle)
-        st.time_s += dt_s
+        """Book one step's flows: energies of the audit, SOC, fuel, last throttle, time
+        (:func:`hev_gym.kernels.powertrain.account`)."""
+        if isinstance(f, FlowRow):
+            row = f.row
+        else:
+            row = np.array([float(np.asarray(getattr(f, k) if not k.startswith("loss_")
+                                              else f.losses_W[k[5:-2]]))
+                            for k in pk.FLOW_FIELDS])
+        pk.account(self.tables, self.state.values, row, float(wheel_speed_rad_s), float(dt_s))
 
     def audit(self) -> dict[str, float]:
         """Return the episode energy audit: inputs, outputs, losses and the relative error."""

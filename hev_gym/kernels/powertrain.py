@@ -792,3 +792,79 @@ def solve_many_parallel(
     for n in prange(gear.shape[0]):
         solve(tb, gear[n], wheel_speed_rad_s[n], throttle_pedal[n], brake_pedal[n], split[n],
               soc[n], dt, out[n])
+
+
+# --------------------------------------------------------------------------- one car's state
+
+POWERTRAIN_STATE = (
+    "soc",
+    "gear",
+    "time_s",
+    "fuel_used_kg",
+    "last_throttle",
+    "shift_timer_s",
+    "target_gear",
+    "s",
+    "s_prev",
+    "s_prev2",
+    "since_adapt_s",
+    "energy_fuel_J",
+    "energy_electrochemical_J",
+    "energy_wheel_J",
+    "energy_wheel_positive_J",
+    "energy_regen_J",
+    "energy_friction_brake_J",
+    "energy_loss_ice_J",
+    "energy_loss_clutches_J",
+    "energy_loss_gearbox_J",
+    "energy_loss_differential_J",
+    "energy_loss_etm_J",
+    "energy_loss_vsi_J",
+    "energy_loss_dcdc_J",
+    "energy_loss_battery_J",
+)
+"""One car's powertrain memory as a float64 row (``hev_gym.powertrain.PowertrainState``):
+SOC, gear and shift, fuel, A-ECMS equivalence factors, and the audit's energies [J]."""
+(
+    P_SOC, P_GEAR, P_TIME, P_FUEL_USED, P_LAST_THROTTLE, P_SHIFT_TIMER, P_TARGET_GEAR, P_S,
+    P_S_PREV, P_S_PREV2, P_SINCE_ADAPT, P_E_FUEL, P_E_EC, P_E_WHEEL, P_E_WHEEL_POSITIVE,
+    P_E_REGEN, P_E_FRICTION_BRAKE, P_E_LOSS_ICE,
+) = range(18)
+"""Indices of :data:`POWERTRAIN_STATE`; the eight losses follow P_E_LOSS_ICE in the order
+of ``hev_gym.powertrain.LOSS_NAMES``."""
+N_POWERTRAIN_STATE = len(POWERTRAIN_STATE)
+
+
+@jit
+def account(tb: PowertrainTables, P: np.ndarray, flows: np.ndarray, wheel_speed_rad_s: float,
+            dt: float) -> None:
+    """Book one step's flows into a car's powertrain row ``P``: the audit's energies, SOC,
+    fuel, the engine throttle and the clock."""
+    w = wheel_speed_rad_s if wheel_speed_rad_s > 0.0 else 0.0
+    fuel = flows[F_FUEL_RATE]
+    P[P_E_FUEL] += tb.lhv_J_kg * fuel * dt
+    P[P_E_EC] += flows[F_EC_POWER] * dt
+    p_wheel = flows[F_AXLE_TORQUE] * w
+    P[P_E_WHEEL] += p_wheel * dt
+    P[P_E_WHEEL_POSITIVE] += (p_wheel if p_wheel > 0.0 else 0.0) * dt
+    P[P_E_REGEN] += flows[F_REGEN] * w * dt
+    P[P_E_FRICTION_BRAKE] += 2.0 * (flows[F_FRONT_BRAKE] + flows[F_REAR_BRAKE]) * w * dt
+    for j in range(8):
+        P[P_E_LOSS_ICE + j] += flows[F_LOSS_ICE + j] * dt
+    P[P_SOC] = flows[F_SOC_NEXT]
+    P[P_FUEL_USED] += fuel * dt
+    P[P_LAST_THROTTLE] = flows[F_THROTTLE]
+    P[P_TIME] += dt
+
+
+@jit
+def shift_state(tb: PowertrainTables, P: np.ndarray, wheel_speed_rad_s: float,
+                throttle_pedal: float, brake_pedal: float, dt: float) -> int:
+    """Return the gear engaged for this step from a car's powertrain row, advancing its
+    shift (:func:`shift_step`)."""
+    g, target, timer = shift_step(tb, int(P[P_GEAR]), int(P[P_TARGET_GEAR]), P[P_SHIFT_TIMER],
+                                  wheel_speed_rad_s, throttle_pedal, brake_pedal, dt)
+    P[P_GEAR] = g
+    P[P_TARGET_GEAR] = target
+    P[P_SHIFT_TIMER] = timer
+    return g
