@@ -242,17 +242,16 @@ class MujocoChassis(Chassis):
     def floor_realtime_factor(self, seconds: float = 2.0) -> float:
         """Return simulated s per wall s of bare ``mj_step`` on this model, no tyre forces.
 
-        Runs on a copy of the data, so the chassis state is untouched (SPEC §10
-        ``mujoco_floor_realtime_factor``).
+        The steps are called from compiled code through the same C entry as the chassis's
+        own loop (no Python between steps), on a copy of the data, so the chassis state is
+        untouched (SPEC §10 ``mujoco_floor_realtime_factor``).
         """
         d = mujoco.MjData(self.model)
         mujoco.mj_resetData(self.model, d)
         n = max(1, int(round(seconds / self.physics_dt_s)))
-        step = mujoco.mj_step
-        m = self.model
+        kernel.mujoco_bare_steps(_MJ_STEP, self.model._address, d._address, 1)  # compiled
         t0 = time.perf_counter()
-        for _ in range(n):
-            step(m, d)
+        kernel.mujoco_bare_steps(_MJ_STEP, self.model._address, d._address, n)
         wall = time.perf_counter() - t0
         return n * self.physics_dt_s / wall
 

@@ -666,6 +666,13 @@ def mujoco_substeps(mj_step: Any, model_address: int, data_address: int, mt: Muj
 
 
 @jit
+def mujoco_bare_steps(mj_step: Any, model_address: int, data_address: int, n: int) -> None:
+    """Call ``mj_step(m, d)`` n times, nothing else (the floor of the MuJoCo chassis)."""
+    for _ in range(n):
+        mj_step(model_address, data_address)
+
+
+@jit
 def _finite(qpos: np.ndarray, qvel: np.ndarray) -> bool:
     total = 0.0
     for v in qpos:
