@@ -759,3 +759,19 @@ def test_plain_python_kernel_gives_the_compiled_results():
     plain, fast = run("1"), run("0")
     for a, b in zip(plain, fast, strict=True):
         np.testing.assert_allclose(a, b, rtol=0.0, atol=1e-12)
+
+
+def test_kernel_gives_nan_for_a_nan_position():
+    # a diverged car must get NaN answers, never a read outside the tables
+    track = load_track("reference")
+    tt = track.tables
+    nan = float("nan")
+    for s in (nan, float("inf")):
+        assert math.isnan(kt.heading_at(tt, s)) and math.isnan(kt.curvature_at(tt, s))
+        assert all(math.isnan(v) for v in kt.position_at(tt, s))
+        assert math.isnan(kt.turn_radius_ahead(tt, s, 50.0))
+        assert math.isnan(kt.march_ray(tt, 0.0, 0.0, 0.0, s, 0.0, 0.0, 300.0))
+    assert math.isnan(kt.turn_radius_ahead(tt, 10.0, nan))
+    assert all(math.isnan(v) for v in kt.project(tt, nan, 0.0, 10.0))
+    assert math.isnan(kt.roadside_distance(tt, nan, 0.0, 0.0, 10.0, 300.0))
+    assert math.isnan(kt.roadside_distance(tt, 0.0, 0.0, 0.0, nan, 300.0))

@@ -148,9 +148,13 @@ def wrap_angle(a_rad: float) -> float:
 
 @jit
 def locate(tt: TrackTables, s_m: float) -> tuple[int, float]:
-    """Return the table row i below s (wrapped to the lap) and the fraction t in [0, 1]."""
+    """Return the table row i below s (wrapped to the lap) and the fraction t in [0, 1].
+
+    A NaN or infinite s gives row 0 and t = NaN, so every query returns NaN, never reads
+    outside the table.
+    """
     f = (s_m % tt.length_m) / tt.ds_m
-    i = min(int(f), tt.centreline.shape[0] - 2)
+    i = min(int(f), tt.centreline.shape[0] - 2) if f >= 0.0 else 0
     return i, f - i
 
 
@@ -252,16 +256,19 @@ def turn_radius_ahead(tt: TrackTables, s_m: float, horizon_m: float) -> float:
 
     |κ| is linear between rows, so the window's maximum is at its two ends or at a row
     inside; the rows come from the sparse max table in O(1). A horizon is clipped to
-    [0, one lap]; no curvature reports ``straight_radius_m``.
+    [0, one lap]; no curvature reports ``straight_radius_m``; a NaN s or horizon gives NaN.
     """
     length = tt.length_m
     h = min(max(horizon_m, 0.0), length)
+    f = (s_m % length) / tt.ds_m
+    f_end = f + h / tt.ds_m
+    if not (f >= 0.0 and f_end >= f):
+        return math.nan
     k0 = abs(curvature_at(tt, s_m))
     k1 = abs(curvature_at(tt, s_m + h))
     kmax = max(k0, k1)
-    f = (s_m % length) / tt.ds_m
     i0 = int(f) + 1
-    i1 = int(f + h / tt.ds_m)
+    i1 = int(f_end)
     if i1 >= i0:
         span = i1 - i0 + 1
         lvl = 0
@@ -286,7 +293,7 @@ def march_ray(tt: TrackTables, x_m: float, y_m: float, heading_rad: float, s_m: 
     then interpolated between the last two normals (the lateral offset is linear between
     them), or, for a ray turned across, taken through the edge it heads for as on a
     straight from the last normal crossed. A start off the road gives 0; the result is in
-    [0, max_m].
+    [0, max_m] (NaN for a NaN or infinite s).
     """
     half = tt.width_m / 2.0
     if abs(lateral_m) > half:
@@ -296,12 +303,14 @@ def march_ray(tt: TrackTables, x_m: float, y_m: float, heading_rad: float, s_m: 
     ey = math.sin(heading_rad)
     sg = 1 if math.cos(heading_rad - track_heading_rad) >= 0.0 else -1
     f = (s_m % tt.length_m) / tt.ds_m
+    if not f >= 0.0:
+        return math.nan
     if f >= n_rows:  # s a hair below a whole lap rounds up to the lap
         f -= n_rows
     start = n_rows + (math.floor(f) + 1 if sg > 0 else math.ceil(f) - 1)
     # a ray on the road for max_m crosses at most this many normals (|κ|·w/2 < 1)
-    n_march = min(n_rows, int(math.ceil(max_m / tt.ds_m
-                                        / (1.0 - tt.max_curvature_per_m * half))) + 2)
+    rows_needed = max_m / tt.ds_m / (1.0 - tt.max_curvature_per_m * half)
+    n_march = min(n_rows, int(math.ceil(rows_needed)) + 2) if rows_needed < n_rows else n_rows
     d0 = 0.0
     l0 = lateral_m
     for k in range(n_march):
