@@ -126,61 +126,79 @@ def run_bench(
 
     ``progress``: print to stderr which benchmark runs (one line as each starts) and the
     total wall time at the end. ``optimize``: also run the design loop (else
-    ``optimize_wall_s`` is None).
+    ``optimize_wall_s`` is None). A benchmark that fails leaves its keys None and its
+    error under ``errors`` (and on stderr with ``progress``); the others still run.
     """
     t_all = time.perf_counter()
     todo = BENCHMARKS if optimize else BENCHMARKS[:-1]
-    step = iter(enumerate(todo, start=1))
+    out: dict[str, Any] = {"machine": machine()}
+    errors: dict[str, str] = {}
 
-    def starting() -> None:
-        i, what = next(step)
+    def lap() -> dict[str, Any]:
+        r = _load("lap").measure(vehicle)
+        return {k: r[k] for k in ("lap_mujoco_realtime_factor", "mujoco_floor_realtime_factor",
+                                  "lap_mujoco_over_floor", "lap_point_realtime_factor")}
+
+    def vector() -> dict[str, Any]:
+        r = run_script("vector", "--vector-only", "--json", "--num-envs", "1024",
+                       "--steps", str(vector_steps))
+        return {"vector_steps_per_s": r["vector_steps_per_s"], "vector_peak_MiB": r["vector_peak_MiB"],
+                "vector_baseline_MiB": r["vector_peak_before_env_MiB"]}
+
+    def udds() -> dict[str, Any]:
+        wall, _ = _load("vector").single_udds_wall_s()
+        return {"cycle_udds_wall_s": wall}
+
+    def fastsim() -> dict[str, Any]:
+        fsim = _load("vector").fastsim_udds_wall_s()
+        wall = out.get("cycle_udds_wall_s")
+        return {"fastsim_udds_wall_s": fsim,
+                "cycle_vs_fastsim_ratio": wall / fsim if fsim and wall else None}
+
+    def dp() -> dict[str, Any]:
+        from agents.dp import solve_dp
+
+        t0 = time.perf_counter()
+        r = solve_dp({"vehicle": vehicle, "cycle": "WLTC"}, soc_points=401, split_points=41,
+                     progress=False)
+        return {"dp_wltc_wall_s": r.wall_s,
+                "dp_wltc_total_with_rollouts_s": time.perf_counter() - t0}
+
+    def dp_fine() -> dict[str, Any]:
+        r = run_script("dp", "--soc-points", "1601", "--split-points", "81", "--no-replay",
+                       "--no-progress")
+        return {"dp_wltc_fine_wall_s": r["dp_wltc_wall_s"], "dp_wltc_fine_peak_MiB": r["peak_rss_MiB"],
+                "dp_wltc_fine_baseline_MiB": r["peak_rss_before_dp_MiB"]}
+
+    steps = [
+        (("maps_build_wall_s",), lambda: {"maps_build_wall_s": _load("maps").measure()["maps_build_wall_s"]}),
+        (("lap_mujoco_realtime_factor", "mujoco_floor_realtime_factor", "lap_mujoco_over_floor",
+          "lap_point_realtime_factor"), lap),
+        (("vector_steps_per_s", "vector_peak_MiB", "vector_baseline_MiB"), vector),
+        (("vector_steps_per_s_n1",),
+         lambda: {"vector_steps_per_s_n1": _load("vector").single_env_steps_per_s()}),
+        (("cycle_udds_wall_s",), udds),
+        (("fastsim_udds_wall_s", "cycle_vs_fastsim_ratio"), fastsim),
+        (("dp_wltc_wall_s", "dp_wltc_total_with_rollouts_s"), dp),
+        (("dp_wltc_fine_wall_s", "dp_wltc_fine_peak_MiB", "dp_wltc_fine_baseline_MiB"), dp_fine),
+        (("kernel_compile_s",),
+         lambda: {"kernel_compile_s": _load("compile").measure()["kernel_compile_s"]}),
+        (("optimize_wall_s",),
+         lambda: {"optimize_wall_s": run_script("optimize", "--json")["optimize_wall_s"]}),
+    ]
+    for i, (what, (keys, fn)) in enumerate(zip(todo, steps, strict=False), start=1):
         if progress:
             print(f"bench: [{i}/{len(todo)}] {what} ...", file=sys.stderr, flush=True)
-
-    out: dict[str, Any] = {"machine": machine()}
-    starting()
-    out["maps_build_wall_s"] = _load("maps").measure()["maps_build_wall_s"]
-    starting()
-    lap = _load("lap").measure(vehicle)
-    for k in ("lap_mujoco_realtime_factor", "mujoco_floor_realtime_factor",
-              "lap_mujoco_over_floor", "lap_point_realtime_factor"):
-        out[k] = lap[k]
-    starting()
-    vec_run = run_script("vector", "--vector-only", "--json", "--num-envs", "1024",
-                         "--steps", str(vector_steps))
-    out["vector_steps_per_s"] = vec_run["vector_steps_per_s"]
-    out["vector_peak_MiB"] = vec_run["vector_peak_MiB"]
-    out["vector_baseline_MiB"] = vec_run["vector_peak_before_env_MiB"]
-    vec = _load("vector")
-    starting()
-    out["vector_steps_per_s_n1"] = vec.single_env_steps_per_s()
-    starting()
-    wall, _ = vec.single_udds_wall_s()
-    starting()
-    fsim = vec.fastsim_udds_wall_s()
-    out["cycle_udds_wall_s"] = wall
-    out["fastsim_udds_wall_s"] = fsim
-    out["cycle_vs_fastsim_ratio"] = wall / fsim if fsim else None
-    from agents.dp import solve_dp
-
-    starting()
-    t0 = time.perf_counter()
-    r = solve_dp({"vehicle": vehicle, "cycle": "WLTC"}, soc_points=401, split_points=41,
-                 progress=False)
-    out["dp_wltc_wall_s"] = r.wall_s
-    out["dp_wltc_total_with_rollouts_s"] = time.perf_counter() - t0
-    starting()
-    fine = run_script("dp", "--soc-points", "1601", "--split-points", "81", "--no-replay",
-                      "--no-progress")
-    out["dp_wltc_fine_wall_s"] = fine["dp_wltc_wall_s"]
-    out["dp_wltc_fine_peak_MiB"] = fine["peak_rss_MiB"]
-    out["dp_wltc_fine_baseline_MiB"] = fine["peak_rss_before_dp_MiB"]
-    starting()
-    out["kernel_compile_s"] = _load("compile").measure()["kernel_compile_s"]
-    out["optimize_wall_s"] = None
-    if optimize:
-        starting()
-        out["optimize_wall_s"] = run_script("optimize", "--json")["optimize_wall_s"]
+        try:
+            out.update(fn())
+        except Exception as exc:  # noqa: BLE001 - reported, the other benchmarks still run
+            out.update(dict.fromkeys(keys))
+            errors[keys[0]] = f"{type(exc).__name__}: {str(exc).strip()[-2000:]}"
+            if progress:
+                print(f"bench: [{i}/{len(todo)}] failed: {errors[keys[0]]}", file=sys.stderr, flush=True)
+    out.setdefault("optimize_wall_s", None)
+    if errors:
+        out["errors"] = errors
     if progress:
         print(f"bench: done in {time.perf_counter() - t_all:.1f} s", file=sys.stderr, flush=True)
     return out
@@ -193,10 +211,12 @@ def markdown_table(result: dict[str, Any]) -> str:
         lines += [", ".join(f"{k} {v}" for k, v in result["machine"].items()), ""]
     lines += ["| figure | measured | goal |", "|---|---|---|"]
     for k, v in result.items():
-        if k == "machine":
+        if k in ("machine", "errors"):
             continue
         vs = f"{v:.4g}" if isinstance(v, float) else ("not run" if v is None else str(v))
         lines.append(f"| `{k}` | {vs} | {GOALS.get(k, '')} |")
+    for k, err in (result.get("errors") or {}).items():
+        lines += ["", f"`{k}` failed: {err.splitlines()[-1] if err else ''}"]
     return "\n".join(lines)
 
 
@@ -213,8 +233,10 @@ def add_bench_parser(subparsers: argparse._SubParsersAction) -> None:
 
 
 def cmd_bench(args: argparse.Namespace) -> int:
-    """Run the benchmarks (progress on stderr); print JSON or a markdown table on stdout."""
+    """Run the benchmarks (progress on stderr); print JSON or a markdown table on stdout.
+
+    Exit status 1 when a benchmark failed (its keys are null, its error under ``errors``)."""
     r = run_bench(args.vehicle, progress=getattr(args, "progress", True),
                   optimize=getattr(args, "optimize", False))
     print(json.dumps(r, indent=2) if args.json else markdown_table(r))
-    return 0
+    return 1 if r.get("errors") else 0

@@ -144,3 +144,24 @@ def test_vector_only_reports_the_peak_of_its_process(monkeypatch):
     out = vec.main(["--vector-only", "--json", "--num-envs", "4", "--steps", "1"])
     assert out["vector_steps_per_s"] == 123.0
     assert out["vector_peak_MiB"] >= out["vector_peak_before_env_MiB"] > 10.0
+
+
+def test_a_failing_benchmark_leaves_its_keys_null_and_the_others_run(monkeypatch, capsys):
+    ran = _fake_bench(monkeypatch)
+
+    def broken(name, *a, **k):
+        if name == "dp":
+            raise RuntimeError("benchmarks/dp.py failed (exit 1):\nNameError: boom")
+        return {"vector": {"vector_steps_per_s": 1e6, "vector_peak_MiB": 250.0,
+                           "vector_peak_before_env_MiB": 200.0}}[name]
+
+    monkeypatch.setattr(bench, "run_script", broken)
+    assert bench.cmd_bench(_parse(["bench", "--json"])) == 1
+    out, err = capsys.readouterr()
+    r = json.loads(out)
+    assert r["dp_wltc_fine_wall_s"] is None and r["dp_wltc_fine_peak_MiB"] is None
+    assert r["kernel_compile_s"] == 30.0 and r["vector_steps_per_s"] == 1e6
+    assert "NameError: boom" in r["errors"]["dp_wltc_fine_wall_s"]
+    assert "failed: RuntimeError" in err
+    assert "`dp_wltc_fine_wall_s` failed: NameError: boom" in bench.markdown_table(r)
+    assert ran == []
