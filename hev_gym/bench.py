@@ -191,7 +191,7 @@ def run_bench(
             print(f"bench: [{i}/{len(todo)}] {what} ...", file=sys.stderr, flush=True)
         try:
             out.update(fn())
-        except Exception as exc:  # noqa: BLE001 - reported, the other benchmarks still run
+        except Exception as exc:  # reported; the other benchmarks still run
             out.update(dict.fromkeys(keys))
             errors[keys[0]] = f"{type(exc).__name__}: {str(exc).strip()[-2000:]}"
             if progress:
