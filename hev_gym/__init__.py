@@ -4,8 +4,18 @@ Public surface: :func:`load_vehicle`, :func:`make_track`, :func:`load_track`, an
 env ids registered on import (``HEVLap-v0``, ``HEVCycle-v0`` with its batched vector env).
 """
 
-from hev_gym.tracks import load_track, make_track
-from hev_gym.vehicle import load_vehicle
+import os as _os
+
+# Offscreen rendering without a display: MuJoCo reads MUJOCO_GL once, when it is imported,
+# and a GLFW context with no display is a fatal C error; EGL (Mesa's works on the CPU)
+# unless the user chose a backend.
+if "MUJOCO_GL" not in _os.environ and not (
+    _os.environ.get("DISPLAY") or _os.environ.get("WAYLAND_DISPLAY")
+):
+    _os.environ["MUJOCO_GL"] = "egl"
+
+from hev_gym.tracks import load_track, make_track  # noqa: E402
+from hev_gym.vehicle import load_vehicle  # noqa: E402
 
 __version__ = "0.1.0"
 __all__ = ["load_vehicle", "load_track", "make_track", "register_envs"]

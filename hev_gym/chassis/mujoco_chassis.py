@@ -48,10 +48,6 @@ import math
 import os
 import time
 
-# Offscreen rendering without a display: EGL (Mesa on CPU works) unless the user chose.
-if "MUJOCO_GL" not in os.environ and not os.environ.get("DISPLAY"):
-    os.environ["MUJOCO_GL"] = "egl"
-
 import mujoco
 import numpy as np
 

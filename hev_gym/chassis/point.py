@@ -202,6 +202,18 @@ class PointChassis(Chassis):
         self._rack = 0.0
         self._steer = (0.0, 0.0)
 
+    def adopt(self, steer_left_rad: float, steer_right_rad: float, rack_m: float,
+              healthy: bool) -> ChassisState:
+        """Return the state after a compiled loop stepped :attr:`flat_state` itself
+        (``kernels.lap.point_steps``): the loop's last steer angles and rack (clipped to
+        the rack limit), and whether the state stayed finite."""
+        self._steer = (float(steer_left_rad), float(steer_right_rad))
+        self._rack = self._clip_rack(float(rack_m))
+        if not healthy:
+            self._health = "nan"
+        self._state = self._make_state()
+        return self._state
+
     def _set_mass(self, mass_kg: float) -> None:
         self._mass_kg = mass_kg  # Iz follows as m·kz² (kz fixed)
 

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 from typing import Any
 
 import gymnasium as gym
@@ -17,22 +16,20 @@ from hev_gym.constants import GASOLINE_LHV_J_KG, GRAVITY_M_S2, RAD_S_TO_RPM
 from hev_gym.driver import PedalController, SteeringController
 from hev_gym.envs.lifecycle import STEP_AFTER_END, STEP_BEFORE_RESET, ResetNeeded, copyable_state
 from hev_gym.envs.observations import POWERTRAIN_OBS_NAMES
-from hev_gym.kernels.driveline import (
-    differential_split,
-    driveline_tables,
-    esp_desired_yaw_rate,
-    esp_wheel_brake_torques,
-)
-from hev_gym.kernels.powertrain import motor_temperatures_C
+from hev_gym.kernels import lap as kl
+from hev_gym.kernels.driveline import driveline_tables
+from hev_gym.kernels.driver import DriverTables, join_driver_tables
+from hev_gym.kernels.jit import FixedTypes
+from hev_gym.kernels.powertrain import N_FLOWS
 from hev_gym.objective import FO_SCALE_S_PER_SQRT_J, failure_objective, lap_objective
-from hev_gym.powertrain import Powertrain
+from hev_gym.powertrain import FlowRow, Powertrain
 from hev_gym.tracks import Track, load_track
 from hev_gym.vehicle import VehicleDesign, load_vehicle
 
 CONTROL_MODES = ("split", "driver", "full")
 CHASSIS_KINDS = ("mujoco", "point")
 OBJECTIVES = ("thesis", "charge_sustaining")
-FAILURES = ("lane_departure", "rack_limit", "etm_overtemp", "too_slow", "instability", "fuel_empty")
+FAILURES = kl.FAILURES
 
 LANE_DEPARTURE_M = 1.0
 """Part II §3.5: the lap fails when the car is more than 1 m off its trajectory."""
@@ -42,6 +39,8 @@ ARMED_KMH = 20.0
 WINDING_LIMIT_C = 500.0
 MAGNET_LIMIT_C = 200.0
 LOOK_AHEAD_M = (10.0, 30.0, 60.0)
+ROADSIDE_MAX_M = 300.0
+"""Lrs is measured up to this distance [m] (farther roadsides read as this)."""
 FF_FRAC = 0.5
 """Curvature feed-forward of (10) is read this fraction of the look-ahead distance ahead."""
 DRIVER_GRIP_MARGIN = 0.6
@@ -65,18 +64,38 @@ _OBS_SCALE = np.array(
 )
 
 
-@dataclass
-class _StepRecord:
-    """What one inner step produced (for info and plots)."""
+def _lap_property(index: int, doc: str, kind: type = float) -> property:
+    def get(self: Any) -> Any:
+        return kind(self._lap[index]) if kind is not bool else bool(self._lap[index] != 0.0)
 
-    throttle: float = 0.0
-    brake: float = 0.0
-    split: float = 0.0
-    flows: Any = None
-    winding_C: float = 27.0
-    magnet_C: float = 27.0
-    esp_active: bool = False
-    rack_demand_m: float = 0.0
+    def put(self: Any, value: Any) -> None:
+        self._lap[index] = float(value)
+
+    return property(get, put, doc=doc)
+
+
+_point_steps = FixedTypes(kl.point_steps)
+_before_chassis = FixedTypes(kl.before_chassis)
+_after_chassis = FixedTypes(kl.after_chassis)
+
+
+class _StepRecord:
+    """What the last inner step produced (for observations, info and plots), read from and
+    written to the lap's memory row."""
+
+    __slots__ = ("_lap", "flows")
+
+    def __init__(self, lap: np.ndarray, flows: Any) -> None:
+        self._lap = lap
+        self.flows = flows
+
+    throttle = _lap_property(kl.L_THROTTLE, "Driver throttle k.")
+    brake = _lap_property(kl.L_BRAKE, "Driver brake kb.")
+    split = _lap_property(kl.L_SPLIT, "Split u (23).")
+    winding_C = _lap_property(kl.L_WINDING, "Motor winding temperature [°C].")
+    magnet_C = _lap_property(kl.L_MAGNET, "Magnet temperature [°C].")
+    esp_active = _lap_property(kl.L_ESP, "Whether the ESP braked a wheel.", bool)
+    rack_demand_m = _lap_property(kl.L_RACK, "The steering's rack demand [m] (unclipped).")
 
 
 class HEVLapEnv(gym.Env):
@@ -251,6 +270,29 @@ class HEVLapEnv(gym.Env):
         self._viewer = None
         self._window = None
         self._trace: list[tuple[float, float]] = []
+        self._lap = np.zeros(kl.N_LAP_STATE)
+        self._flows = np.zeros(N_FLOWS)
+        self._has_flows = False
+        self._readout = np.zeros(kl.N_READOUT)
+        self._command = np.zeros(kl.N_COMMAND)
+        self._n_physics = int(round(self.inner_dt / self.chassis.physics_dt_s))
+        self._lap_tables = kl.LapTables(
+            wheelbase_m=float(d.chassis.wheelbase_m),
+            track_front_m=float(d.chassis.track_front_m),
+            rack_limit_m=float(d.chassis.rack_limit_m),
+            steering_ratio_rad_per_m=float(d.chassis.steering_ratio_rad_per_m),
+            lane_departure_m=LANE_DEPARTURE_M,
+            too_slow_kmh=TOO_SLOW_KMH,
+            armed_kmh=ARMED_KMH,
+            winding_limit_C=WINDING_LIMIT_C,
+            magnet_limit_C=MAGNET_LIMIT_C,
+            fuel_capacity_kg=self._fuel_capacity_kg,
+            total_distance_m=float(self.total_distance_m),
+            max_time_s=self.max_time_s,
+            feed_forward_fraction=FF_FRAC,
+            roadside_max_m=ROADSIDE_MAX_M,
+        )
+        self._joint_driver: tuple[Any, Any, DriverTables] | None = None
         self._has_reset = False
 
     # -- gym API -----------------------------------------------------------------------
@@ -267,19 +309,17 @@ class HEVLapEnv(gym.Env):
         self.powertrain.reset(self.soc_init)
         self.pedal.reset()
         self.steering.reset()
-        self.s_m = 0.0
-        self.t_s = 0.0
-        self.armed = False
-        self.failure: str | None = None
+        self._lap[:] = 0.0
+        self._lap[kl.L_WINDING] = self._lap[kl.L_MAGNET] = 27.0
+        self._has_flows = False
         self.fo = 0.0
         self.energy_prev_J = 0.0
-        self.regen_J = 0.0
         self.done = False
-        self.record = _StepRecord()
-        self.last_accel = 0.0
         self._cs_prev = (0.0, 0.0)
         self._trace = [(float(x), float(y))]
-        self._geometry()
+        self._read_chassis()
+        kl.geometry(self.track.tables, self._driver_tables, self._lap_tables, self._lap,
+                    self._readout)
         self._has_reset = True
         return self._obs(), self._info({})
 
@@ -302,10 +342,7 @@ class HEVLapEnv(gym.Env):
         t0 = self.t_s
         e0 = self._energy_J()
         terms: dict[str, float] = {}
-        for _ in range(self.n_inner):
-            self._inner_step(pedal_cmd, split_cmd)
-            if self.failure or self._laps_done() or self.t_s >= self.max_time_s - 1e-9:
-                break
+        self._inner_steps(pedal_cmd, split_cmd)
         dt = self.t_s - t0
         e1 = self._energy_J()
         terminated = bool(self.failure) or self._laps_done()
@@ -343,49 +380,95 @@ class HEVLapEnv(gym.Env):
             self.render()
         return self._obs(), reward, terminated, truncated, info
 
-    # -- one inner step ------------------------------------------------------------------
-    def _inner_step(self, pedal_cmd: float | None, split_cmd: float | None) -> None:
+    # -- the inner steps of a decision step --------------------------------------------
+    def _inner_steps(self, pedal_cmd: float | None, split_cmd: float) -> None:
+        """Run the decision step's inner steps (``kernels.lap``: driver, powertrain,
+        driveline, chassis, geometry, failure checks), until the step's end, a failure,
+        the laps done or the time limit."""
+        driver = pedal_cmd is None
+        pedal = 0.0 if driver else float(pedal_cmd)
+        u = float(split_cmd)
+        lap, pt_state, flows = self._lap, self.powertrain.state.values, self._flows
+        pedal_state, steer_state, readout = self.pedal.state, self.steering.state, self._readout
+        tb, tt, dtab, dl, lc = (self._pt_tables, self.track.tables, self._driver_tables,
+                                self._driveline, self._lap_tables)
         dt = self.inner_dt
+        if self.chassis_kind == "point":
+            ch = self.chassis
+            trace = np.empty((self.n_inner, 2))
+            n, healthy = _point_steps(
+                tb, tt, dtab, dl, ch.tables, lc, lap, pt_state, flows, pedal_state, steer_state,
+                ch.flat_state, readout, pedal, driver, u, self.n_inner, dt, self._n_physics,
+                float(ch.mass_kg), ch.health() is None, trace,
+            )
+            self._has_flows = True
+            self.state = ch.adopt(readout[kl.R_STEER_L], readout[kl.R_STEER_R],
+                                  lap[kl.L_RACK], healthy)
+            self._trace.extend(map(tuple, trace[:n].tolist()))
+            return
+        cmd = self._command
+        for _ in range(self.n_inner):
+            _before_chassis(tb, dtab, dl, lc, lap, pt_state, flows, pedal_state, steer_state,
+                            readout, pedal, driver, u, dt, cmd)
+            self._has_flows = True
+            vx0 = float(readout[kl.R_VX])
+            self.state = self.chassis.step(WheelCommand(cmd[0:4], cmd[4:8], float(cmd[8])), dt)
+            self._read_chassis()
+            self._trace.append((self.state.x_m, self.state.y_m))
+            healthy = self.chassis.health() is None
+            if _after_chassis(tb, tt, dtab, lc, lap, pt_state, flows, readout, healthy, vx0,
+                              float(cmd[9]), dt):
+                break
+
+    def _read_chassis(self) -> None:
+        """Fill the chassis readout row (``kernels.lap``) from the chassis state."""
         st = self.state
-        v = max(st.vx_m_s, 0.0)
-        geo = self.geo
-        # pedal: the thesis driver (11)-(16) or the agent
-        if pedal_cmd is None:
-            k, kb = self.pedal.pedals(v, geo["roadside_m"], geo["turn_radius_m"], dt)
-        else:
-            k, kb = (pedal_cmd, 0.0) if pedal_cmd >= 0 else (0.0, -pedal_cmd)
-        # steering (10)
-        rack = self.steering.rack_m(geo["lateral_m"], geo["heading_error_rad"], geo["curvature_m"], dt)
-        wheels = st.wheel_speed_rad_s
-        rear_l, rear_r = float(wheels[2]), float(wheels[3])
-        w_wheel = max(0.5 * (rear_l + rear_r), 0.0)
-        gear = self.powertrain.select_gear(w_wheel, k, kb, dt)
-        u = split_cmd
-        f = self._powertrain_step(w_wheel, k, kb, u, dt, gear)
-        # differential (91)-(93) on the rear axle, ESP on single wheels (32)(33)
-        left, right = differential_split(self._driveline, float(f.axle_torque_Nm), rack, rear_l, rear_r)
-        front_pw = float(f.front_brake_per_wheel_Nm)
-        rear_pw = float(f.rear_brake_per_wheel_Nm)
-        chassis = self.design.chassis
-        want = esp_desired_yaw_rate(
-            self._driveline, float(st.vx_m_s), float(st.steer_angle_rad[0]),
-            float(chassis.wheelbase_m), float(chassis.track_front_m),
-        )
-        e_fl, e_fr, e_rl, e_rr, active = esp_wheel_brake_torques(
-            self._driveline, want, float(st.yaw_rate_rad_s), float(st.vx_m_s)
-        )
-        drive = [0.0, 0.0, left, right]
-        brake = [front_pw + e_fl, front_pw + e_fr, rear_pw + e_rl, rear_pw + e_rr]
-        v_prev = st.vx_m_s
-        self.state = self.chassis.step(WheelCommand(drive, brake, rack), dt)
-        self.t_s += dt
-        self.last_accel = (self.state.vx_m_s - v_prev) / dt
-        self.regen_J += float(f.regen_axle_Nm) * w_wheel * dt
-        tw, tpm = motor_temperatures_C(self._pt_tables, f.motor_torque_Nm, f.shaft_speed_rad_s)
-        self.record = _StepRecord(k, kb, u, f, tw, tpm, active, rack)
-        self._trace.append((self.state.x_m, self.state.y_m))
-        self._geometry()
-        self._check_failure(rack)
+        r = self._readout
+        r[:7] = (st.x_m, st.y_m, st.yaw_rad, st.vx_m_s, st.vy_m_s, st.yaw_rate_rad_s, st.speed_m_s)
+        r[7:11] = st.wheel_speed_rad_s
+        r[11:13] = st.steer_angle_rad
+
+    @property
+    def _driver_tables(self) -> DriverTables:
+        """Return the pedal's and the steering's kernel tables joined (rebuilt when either
+        controller's parameters change)."""
+        p, st = self.pedal.tables, self.steering.tables
+        j = self._joint_driver
+        if j is None or j[0] is not p or j[1] is not st:
+            j = self._joint_driver = (p, st, join_driver_tables(p, st))
+        return j[2]
+
+    # -- the lap's memory, by name ----------------------------------------------------
+    t_s = _lap_property(kl.L_T, "Lap clock [s].")
+    s_m = _lap_property(kl.L_S, "Distance along the centreline [m] (unwrapped).")
+    armed = _lap_property(kl.L_ARMED, "Whether the car has passed 20 km/h.", bool)
+    regen_J = _lap_property(kl.L_REGEN, "Energy regenerated at the axle [J].")
+    last_accel = _lap_property(kl.L_ACCEL, "Acceleration of the last inner step [m/s²].")
+
+    @property
+    def failure(self) -> str | None:
+        """Return the failure of Part II §3.5 that ended the lap, or None."""
+        code = int(self._lap[kl.L_FAILURE])
+        return kl.FAILURES[code - 1] if code else None
+
+    @property
+    def record(self) -> _StepRecord:
+        """Return what the last inner step produced (pedals, split, flows, temperatures)."""
+        flows = FlowRow(self._flows.copy(), self._pt_tables.diff_ratio) if self._has_flows else None
+        return _StepRecord(self._lap, flows)
+
+    @property
+    def geo(self) -> dict[str, float]:
+        """Return the track geometry the driver reads next (lateral error, heading error at
+        the look-ahead point, curvature, turn radius ahead, distance to the roadside)."""
+        lap = self._lap
+        return {
+            "lateral_m": float(lap[kl.L_LATERAL]),
+            "heading_error_rad": float(lap[kl.L_HEADING_ERROR]),
+            "curvature_m": float(lap[kl.L_CURVATURE]),
+            "turn_radius_m": float(lap[kl.L_TURN_RADIUS]),
+            "roadside_m": float(lap[kl.L_ROADSIDE]),
+        }
 
     def aecms_split(self, throttle_pedal: float | None = None) -> float:
         """Return the thesis A-ECMS split u* (22)-(24) for the coming decision step.
@@ -397,51 +480,6 @@ class HEVLapEnv(gym.Env):
         rear = self.state.wheel_speed_rad_s[2:]
         w_wheel = float(max(0.5 * (rear[0] + rear[1]), 0.0))
         return self.powertrain.aecms(w_wheel, k, self.decision_dt)
-
-    def _powertrain_step(self, w_wheel, k, kb, u, dt, gear):
-        pt = self.powertrain
-        f = pt.solve(gear, w_wheel, k, kb, u, dt)
-        pt.account(f, w_wheel, dt)
-        return f
-
-    def _check_failure(self, rack_demand: float) -> None:
-        st = self.state
-        speed_kmh = st.speed_m_s * 3.6
-        if speed_kmh > ARMED_KMH:
-            self.armed = True
-        health = self.chassis.health()
-        if health is not None:
-            self.failure = "instability"
-        elif abs(self.geo["lateral_m"]) > LANE_DEPARTURE_M:
-            self.failure = "lane_departure"
-        elif abs(rack_demand) > self.design.chassis.rack_limit_m:
-            self.failure = "rack_limit"
-        elif self.record.winding_C > WINDING_LIMIT_C or self.record.magnet_C > MAGNET_LIMIT_C:
-            self.failure = "etm_overtemp"
-        elif self.armed and speed_kmh < TOO_SLOW_KMH and not self._laps_done():
-            self.failure = "too_slow"
-        elif self.powertrain.state.fuel_used_kg >= self._fuel_capacity_kg:  # FuelTank.is_empty
-            self.failure = "fuel_empty"
-
-    # -- geometry, observation, info --------------------------------------------------
-    def _geometry(self) -> None:
-        st = self.state
-        tr = self.track
-        x, y, yaw = st.x_m, st.y_m, st.yaw_rad
-        # the scalar track queries equal project / look_ahead / ... bit for bit (test_tracks.py)
-        s_m, lateral_m, _ = tr.project_scalar(x, y, self.s_m)
-        self.s_m = s_m
-        v = max(st.speed_m_s, 0.0)
-        look = self.steering.look_ahead_m(v)
-        heading_err = _wrap(tr.heading_rad_scalar(s_m + look) - yaw)
-        horizon = max(30.0, 2.5 * self.pedal.stopping_distance_m(v) + 20.0)
-        self.geo = {
-            "lateral_m": lateral_m,
-            "heading_error_rad": heading_err,
-            "curvature_m": tr.curvature_per_m_scalar(s_m + FF_FRAC * look),
-            "turn_radius_m": tr.turn_radius_ahead_scalar(s_m, horizon),
-            "roadside_m": tr.roadside_distance_scalar(x, y, yaw, s_m),
-        }
 
     @property
     def distance_m(self) -> float:
@@ -565,7 +603,3 @@ class HEVLapEnv(gym.Env):
 
     def __setstate__(self, state: dict[str, Any]) -> None:
         self.__dict__.update(state)
-
-
-def _wrap(a: float) -> float:
-    return (a + math.pi) % (2.0 * math.pi) - math.pi

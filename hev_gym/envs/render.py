@@ -54,6 +54,13 @@ def display_problem() -> str | None:
     return None
 
 
+def _windowed_gl(mujoco: Any) -> bool:
+    """Return whether MuJoCo chose a windowed GL backend (GLFW) when it was imported: it
+    reads ``MUJOCO_GL`` once, at import (``hev_gym`` sets ``egl`` there without a display)."""
+    ctx = getattr(mujoco, "GLContext", None)
+    return ctx is None or not str(getattr(ctx, "__module__", "")).endswith(("egl", "osmesa"))
+
+
 def warn_headless(reason: str) -> None:
     """Warn, once per process, that human rendering falls back to offscreen frames."""
     global _warned_headless
@@ -151,6 +158,10 @@ def _mujoco_frame(env) -> np.ndarray | None:
         import mujoco
 
         if env._renderer is None:
+            if _windowed_gl(mujoco) and display_problem() is not None:
+                # a GLFW context without a display is a fatal C error in MuJoCo: never try
+                env._gl_failed = True
+                return None
             env._renderer = mujoco.Renderer(model, HEIGHT, WIDTH)
             cam = mujoco.MjvCamera()
             cam.type = mujoco.mjtCamera.mjCAMERA_TRACKING

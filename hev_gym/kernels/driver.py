@@ -144,6 +144,13 @@ def driver_tables(pedal: PedalController | None, steering: SteeringController | 
     return DriverTables(**p, **s)
 
 
+def join_driver_tables(pedal: DriverTables, steering: DriverTables) -> DriverTables:
+    """Return the pedal half of ``pedal`` and the steering half of ``steering`` as one table
+    (each controller of ``hev_gym.driver`` holds a half table; a lap loop needs both)."""
+    n = len(_PEDAL_FIELDS)
+    return DriverTables(*pedal[:n], *steering[n:])
+
+
 # --------------------------------------------------------------------------- pedal (11)-(16)
 
 
