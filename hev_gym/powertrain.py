@@ -25,6 +25,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from hev_gym.kernels import powertrain as pk
+from hev_gym.kernels.jit import FixedTypes
 from hev_gym.kernels.tables import CLUTCH_EFFICIENCY, powertrain_tables
 from hev_gym.psd import saturate_split
 from hev_gym.vehicle import Vehicle
@@ -48,6 +49,11 @@ LOSS_NAMES = (
 """Named losses of the energy audit, in the order power meets them."""
 
 _FLOW_INDEX = {name: i for i, name in enumerate(pk.FLOW_FIELDS)}
+# one car's kernels, called without numba's per-call type dispatch
+_shift_state = FixedTypes(pk.shift_state)
+_aecms_split = FixedTypes(pk.aecms_split)
+_solve = FixedTypes(pk.solve)
+_account = FixedTypes(pk.account)
 _PARALLEL_FROM = 4096
 """Inputs of at least this many states are solved on every core."""
 
@@ -405,7 +411,7 @@ class Powertrain:
     def select_gear(self, wheel_speed_rad_s: float, throttle_pedal: float, brake_pedal: float, dt_s: float) -> int:
         """Return the gear engaged for this step, advancing the 0.1 s shift (§13.1,
         :func:`hev_gym.kernels.powertrain.shift_step`)."""
-        return int(pk.shift_state(self.tables, self.state.values, float(wheel_speed_rad_s),
+        return int(_shift_state(self.tables, self.state.values, float(wheel_speed_rad_s),
                                   float(throttle_pedal), float(brake_pedal), float(dt_s)))
 
     def aecms(self, wheel_speed_rad_s: float, throttle_pedal: float, dt_s: float) -> float:
@@ -418,7 +424,7 @@ class Powertrain:
             new_s = pk.adapt_equivalence_factor(tb, st.s_prev, st.s_prev2, st.soc)
             st.s_prev2, st.s_prev = st.s_prev, new_s
             st.s = new_s
-        return float(pk.aecms_split(tb, int(st.gear), float(wheel_speed_rad_s),
+        return float(_aecms_split(tb, int(st.gear), float(wheel_speed_rad_s),
                                     float(throttle_pedal), float(st.soc), float(st.s),
                                     float(dt_s), self._costs))
 
@@ -426,7 +432,7 @@ class Powertrain:
               brake_pedal: float, split: float, dt_s: float) -> FlowRow:
         """Return the flows of one step at this state (pure: nothing is booked)."""
         row = np.empty(pk.N_FLOWS)
-        pk.solve(self.tables, int(gear), float(wheel_speed_rad_s), float(throttle_pedal),
+        _solve(self.tables, int(gear), float(wheel_speed_rad_s), float(throttle_pedal),
                  float(brake_pedal), float(split), float(self.state.soc), float(dt_s), row)
         return FlowRow(row, self.tables.diff_ratio)
 
@@ -454,7 +460,7 @@ class Powertrain:
             row = np.array([float(np.asarray(getattr(f, k) if not k.startswith("loss_")
                                               else f.losses_W[k[5:-2]]))
                             for k in pk.FLOW_FIELDS])
-        pk.account(self.tables, self.state.values, row, float(wheel_speed_rad_s), float(dt_s))
+        _account(self.tables, self.state.values, row, float(wheel_speed_rad_s), float(dt_s))
 
     def audit(self) -> dict[str, float]:
         """Return the episode energy audit: inputs, outputs, losses and the relative error."""

@@ -24,6 +24,7 @@ from hev_gym.cycles import DriveCycle, load_cycle
 from hev_gym.envs.lifecycle import STEP_AFTER_END, STEP_BEFORE_RESET, ResetNeeded, copyable_state
 from hev_gym.envs.observations import POWERTRAIN_OBS_NAMES
 from hev_gym.kernels import cycle as kc
+from hev_gym.kernels.jit import FixedTypes
 from hev_gym.kernels.tables import powertrain_tables
 from hev_gym.objective import (
     failure_objective,
@@ -153,6 +154,16 @@ def validate_kwargs(
     return int(round(n_inner))
 
 
+# the kernels, called without numba's per-call type dispatch (module level: not pickled)
+_cycle_step = FixedTypes(kc.cycle_step)
+_cycle_step_parallel = FixedTypes(kc.cycle_step_parallel)
+_reset_cars = FixedTypes(kc.reset_cars)
+_follower_pedals = FixedTypes(kc.follower_pedals)
+_aecms_splits = FixedTypes(kc.aecms_splits)
+_observe_rows = FixedTypes(kc.observe_rows)
+_reward_rows = FixedTypes(kc.reward_rows)
+_info_rows = FixedTypes(kc.info_rows)
+
 _STATE_INDEX = {k: i for i, k in enumerate(kc.STATE_FIELDS)}
 _STATE_INTS = frozenset(kc.INT_FIELDS)
 _STATE_BOOLS = frozenset(kc.BOOL_FIELDS)
@@ -262,7 +273,7 @@ class CycleBatch:
         )
         self.S = np.zeros((self.n, len(kc.STATE_FIELDS)))
         self.E = np.zeros((self.n, len(kc.ENERGY_FIELDS)))
-        self._step_kernel = kc.cycle_step_parallel if self.n >= self.PARALLEL_FROM else kc.cycle_step
+        self._step_kernel: Any = None  # None: the compiled step (the parallel one for many cars)
         self._no_log = np.zeros((self.n, 0, 0))
         self._cache: dict[Any, Any] = {}
         self.reset(np.ones(self.n, dtype=bool))
@@ -286,7 +297,7 @@ class CycleBatch:
     def reset(self, mask: np.ndarray) -> None:
         """Put the cars where ``mask`` is True back to the start of the cycle."""
         mask = np.ascontiguousarray(np.broadcast_to(np.asarray(mask, dtype=bool), (self.n,)))
-        kc.reset_cars(
+        _reset_cars(
             self.tables, self.cycle_tables, self.S, self.E, mask, self.soc_init,
             float(self.psd.s_init), self.inner_dt_s,
         )
@@ -304,7 +315,7 @@ class CycleBatch:
         correction, with the path limits of the current state.
         """
         out = np.empty(self.n)
-        kc.follower_pedals(self.tables, self.cycle_tables, self.S, self.dt_s, out)
+        _follower_pedals(self.tables, self.cycle_tables, self.S, self.dt_s, out)
         return out
 
     def aecms_split(self, throttle_pedal: np.ndarray | None = None) -> np.ndarray:
@@ -318,7 +329,7 @@ class CycleBatch:
         out = np.empty(self.n)
         follow = throttle_pedal is None
         k = np.zeros(self.n) if follow else _command(throttle_pedal, self.n)
-        kc.aecms_splits(
+        _aecms_splits(
             self.tables, self.cycle_tables, self.S, k, follow, self.dt_s, self.inner_dt_s, out
         )
         return out
@@ -340,7 +351,10 @@ class CycleBatch:
         aecms = split is None
         p = self._zeros if follow else _command(pedal, self.n)
         u = self._zeros if aecms else _command(split, self.n)
-        self._step_kernel(
+        kernel = self._step_kernel or (
+            _cycle_step_parallel if self.n >= self.PARALLEL_FROM else _cycle_step
+        )
+        kernel(
             self.tables, self.cycle_tables, self.S, self.E, p, u, follow, aecms,
             self.n_inner, self.dt_s, self.inner_dt_s, self._no_log if log is None else log,
         )
@@ -365,7 +379,7 @@ class CycleBatch:
     def observe(self) -> np.ndarray:
         """Return the (N, n_obs) float32 observations (scaled, clipped to [-10, 10])."""
         out = np.empty((self.n, self.obs_scale.size), dtype=np.float32)
-        kc.observe_rows(
+        _observe_rows(
             self.tables, self.cycle_tables, self.S, self.preview, self.obs_scale, self.dt_s,
             float(self.vehicle.engine.max_speed_rad_s), WINDING_LIMIT_C, MAGNET_LIMIT_C, out,
         )
@@ -380,7 +394,7 @@ class CycleBatch:
         names = kc.THESIS_TERMS if thesis else kc.CHARGE_SUSTAINING_TERMS
         out = np.empty((self.n, len(names)))
         total_m, worst = self._failure_scale(float(alpha))
-        kc.reward_rows(
+        _reward_rows(
             self.cycle_tables, self.S, self.E, thesis, float(alpha),
             np.ascontiguousarray(np.broadcast_to(np.asarray(terminated, dtype=bool), (self.n,))),
             self.dt_s, self.soc_init, float(self.pack_energy_J), float(worst), float(total_m),
@@ -460,7 +474,7 @@ class CycleBatch:
     def info_matrix(self) -> np.ndarray:
         """Return the (N, len(kernels.cycle.INFO_FIELDS)) per-step info values of every car."""
         out = np.empty((self.n, len(kc.INFO_FIELDS)))
-        kc.info_rows(self.cycle_tables, self.S, self.E, out)
+        _info_rows(self.cycle_tables, self.S, self.E, out)
         return out
 
     def info_arrays(self) -> dict[str, np.ndarray]:

@@ -20,7 +20,20 @@ from hev_gym.kernels import lap as kl
 from hev_gym.kernels.driveline import driveline_tables
 from hev_gym.kernels.driver import DriverTables, join_driver_tables
 from hev_gym.kernels.jit import FixedTypes
-from hev_gym.kernels.powertrain import N_FLOWS
+from hev_gym.kernels.powertrain import (
+    F_ENGINE_SPEED,
+    F_ENGINE_TORQUE,
+    F_FRONT_BRAKE,
+    F_MOTOR_TORQUE,
+    F_REAR_BRAKE,
+    F_SHAFT_SPEED,
+    N_FLOWS,
+    P_E_EC,
+    P_E_FUEL,
+    P_FUEL_USED,
+    P_GEAR,
+    P_SOC,
+)
 from hev_gym.objective import FO_SCALE_S_PER_SQRT_J, failure_objective, lap_objective
 from hev_gym.powertrain import FlowRow, Powertrain
 from hev_gym.tracks import Track, load_track
@@ -75,6 +88,8 @@ def _lap_property(index: int, doc: str, kind: type = float) -> property:
 
 
 _point_steps = FixedTypes(kl.point_steps)
+_observe = FixedTypes(kl.observe)
+_LOOK_AHEAD = np.array(LOOK_AHEAD_M)
 _before_chassis = FixedTypes(kl.before_chassis)
 _after_chassis = FixedTypes(kl.after_chassis)
 
@@ -494,74 +509,56 @@ class HEVLapEnv(gym.Env):
         return e["fuel"] + e["electrochemical"]
 
     def _obs(self) -> np.ndarray:
-        st = self.state
-        r = self.record
-        f = r.flows
-        pt = self.powertrain.state
-        eng = self.vehicle.engine
-        tr = self.track
-        curv = [tr.curvature_per_m_scalar(self.s_m + d) for d in LOOK_AHEAD_M]
-        w_t = float(f.engine_speed_rad_s) if f is not None else 0.0
-        raw = np.array(
-            [
-                st.speed_m_s,
-                self.last_accel,
-                pt.soc,
-                pt.soc - self.design.psd.soc_ref,
-                r.throttle,
-                r.brake,
-                pt.gear,
-                w_t / eng.max_speed_rad_s,
-                float(f.thermal_max_Nm) / 1000.0 if f is not None else 0.0,
-                float(f.electric_max_Nm) / 1000.0 if f is not None else 0.0,
-                r.winding_C / WINDING_LIMIT_C,
-                r.magnet_C / MAGNET_LIMIT_C,
-                *curv,
-                self.geo["roadside_m"],
-                self.geo["lateral_m"],
-                self.distance_m / self.total_distance_m,
-            ]
-        )
-        return np.clip(raw * _OBS_SCALE, -10.0, 10.0).astype(np.float32)
+        out = np.empty(len(OBS_NAMES), dtype=np.float32)
+        _observe(self._pt_tables, self.track.tables, self._lap_tables, self._lap,
+                 self.powertrain.state.values, self._flows, self._has_flows, self._readout,
+                 _LOOK_AHEAD, float(self.design.psd.soc_ref),
+                 float(self.vehicle.engine.max_speed_rad_s), _OBS_SCALE, out)
+        return out
 
     def _info(self, terms: dict[str, float]) -> dict[str, Any]:
         st = self.state
-        f = self.record.flows
-        e = self.powertrain.state.energy_J
-        pt = self.powertrain.state
-        brake = 0.0
-        if f is not None:
-            brake = 2.0 * (float(f.front_brake_per_wheel_Nm) + float(f.rear_brake_per_wheel_Nm))
+        lap = self._lap.tolist()
+        pt = self.powertrain.state.values.tolist()
+        if self._has_flows:
+            f = self._flows.tolist()
+            brake = 2.0 * (f[F_FRONT_BRAKE] + f[F_REAR_BRAKE])
+            ice_torque, ice_rpm = f[F_ENGINE_TORQUE], f[F_ENGINE_SPEED] * RAD_S_TO_RPM
+            etm_torque, etm_rpm = f[F_MOTOR_TORQUE], f[F_SHAFT_SPEED] * RAD_S_TO_RPM
+        else:
+            brake = ice_torque = ice_rpm = etm_torque = etm_rpm = 0.0
+        code = int(lap[kl.L_FAILURE])
+        t = lap[kl.L_T]
         info = {
-            "t_s": self.t_s,
-            "distance_m": self.distance_m,
+            "t_s": t,
+            "distance_m": max(lap[kl.L_S], 0.0),
             "speed_kmh": st.speed_m_s * 3.6,
-            "gear": int(pt.gear),
-            "soc": pt.soc,
-            "fuel_g": pt.fuel_used_kg * 1000.0,
-            "Et_J": e["fuel"],
-            "Ee_J": e["electrochemical"],
+            "gear": int(pt[P_GEAR]),
+            "soc": pt[P_SOC],
+            "fuel_g": pt[P_FUEL_USED] * 1000.0,
+            "Et_J": pt[P_E_FUEL],
+            "Ee_J": pt[P_E_EC],
             "FO": self.fo,
-            "ice_torque_Nm": float(f.engine_torque_Nm) if f is not None else 0.0,
-            "ice_rpm": float(f.engine_speed_rad_s) * RAD_S_TO_RPM if f is not None else 0.0,
-            "etm_torque_Nm": float(f.motor_torque_Nm) if f is not None else 0.0,
-            "etm_rpm": float(f.shaft_speed_rad_s) * RAD_S_TO_RPM if f is not None else 0.0,
+            "ice_torque_Nm": ice_torque,
+            "ice_rpm": ice_rpm,
+            "etm_torque_Nm": etm_torque,
+            "etm_rpm": etm_rpm,
             "brake_torque_Nm": brake,
-            "regen_J": self.regen_J,
-            "winding_C": self.record.winding_C,
-            "magnet_C": self.record.magnet_C,
-            "esp_active": self.record.esp_active,
-            "failure": self.failure,
+            "regen_J": lap[kl.L_REGEN],
+            "winding_C": lap[kl.L_WINDING],
+            "magnet_C": lap[kl.L_MAGNET],
+            "esp_active": lap[kl.L_ESP] != 0.0,
+            "failure": kl.FAILURES[code - 1] if code else None,
             "reward_terms": dict(terms),
             "x_m": st.x_m,
             "y_m": st.y_m,
-            "throttle_pedal": self.record.throttle,
-            "brake_pedal": float(self.record.brake),
-            "split": self.record.split,
-            "accel_m_s2": self.last_accel,
+            "throttle_pedal": lap[kl.L_THROTTLE],
+            "brake_pedal": lap[kl.L_BRAKE],
+            "split": lap[kl.L_SPLIT],
+            "accel_m_s2": lap[kl.L_ACCEL],
         }
-        if self._laps_done():
-            info["lap_time_s"] = self.t_s
+        if lap[kl.L_S] >= self.total_distance_m:
+            info["lap_time_s"] = t
         return info
 
     def _check_action(self, action) -> np.ndarray:

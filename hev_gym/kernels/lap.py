@@ -292,3 +292,39 @@ def point_steps(
         if after_chassis(pt, tt, dtab, lc, L, P, flows, R, healthy, vx0, cmd[9], dt):
             break
     return taken, healthy
+
+
+@jit
+def observe(
+    pt: PowertrainTables, tt: TrackTables, lc: LapTables, L: np.ndarray, P: np.ndarray,
+    flows: np.ndarray, has_flows: bool, R: np.ndarray, look_ahead_m: np.ndarray,
+    soc_ref: float, max_engine_speed_rad_s: float, scale: np.ndarray, out: np.ndarray,
+) -> None:
+    """Write the observation (scaled, clipped to [-10, 10]) into ``out``: speed,
+    acceleration, SOC and its offset from SOCref, pedals, gear, engine speed over its
+    maximum, the path limits [kN·m], the motor temperatures over their limits, the road
+    curvature at ``look_ahead_m`` ahead, Lrs, the lateral error and the lap progress."""
+    soc = P[pk.P_SOC]
+    raw = np.empty(out.shape[0])
+    raw[0] = R[R_SPEED]
+    raw[1] = L[L_ACCEL]
+    raw[2] = soc
+    raw[3] = soc - soc_ref
+    raw[4] = L[L_THROTTLE]
+    raw[5] = L[L_BRAKE]
+    raw[6] = P[pk.P_GEAR]
+    raw[7] = flows[pk.F_ENGINE_SPEED] / max_engine_speed_rad_s if has_flows else 0.0
+    raw[8] = flows[pk.F_THERMAL_MAX] / 1000.0 if has_flows else 0.0
+    raw[9] = flows[pk.F_ELECTRIC_MAX] / 1000.0 if has_flows else 0.0
+    raw[10] = L[L_WINDING] / lc.winding_limit_C
+    raw[11] = L[L_MAGNET] / lc.magnet_limit_C
+    for j in range(look_ahead_m.shape[0]):
+        raw[12 + j] = kt.curvature_at(tt, L[L_S] + look_ahead_m[j])
+    k = 12 + look_ahead_m.shape[0]
+    raw[k] = L[L_ROADSIDE]
+    raw[k + 1] = L[L_LATERAL]
+    d = L[L_S] if L[L_S] > 0.0 else 0.0
+    raw[k + 2] = d / lc.total_distance_m
+    for j in range(out.shape[0]):
+        x = raw[j] * scale[j]
+        out[j] = -10.0 if x < -10.0 else (10.0 if x > 10.0 else x)

@@ -10,6 +10,7 @@ import pytest
 from gymnasium.vector import AutoresetMode
 
 import hev_gym  # noqa: F401 - registers the env ids
+import hev_gym.envs.cycle as cycle_module
 from agents.aecms import AECMSPolicy
 from hev_gym.envs.vector import HEVCycleVectorEnv
 
@@ -133,7 +134,7 @@ def test_step_is_batched_not_a_loop_over_envs():
         venv.reset(seed=0)
         batch = venv.unwrapped.batch
         calls = []
-        real = batch._step_kernel
+        real = cycle_module._cycle_step_parallel if n >= batch.PARALLEL_FROM else cycle_module._cycle_step
 
         def counting(*args, _real=real, _calls=calls, **kwargs):
             _calls.append(args[2].shape[0])  # the state matrix: every car at once
