@@ -6,7 +6,7 @@ the scripts of ``benchmarks/`` (one per concern); this module loads them from th
 checkout, so `hev-gym bench` needs a clone of the repository, not just the installed wheel.
 
 Where a figure is a peak memory (``*_peak_MiB``), its workload runs in a subprocess of its
-own and reports that process's peak resident set size (``ru_maxrss``), so nothing else
+own and reports that process's peak resident set size (:func:`peak_rss_MiB`), so nothing else
 this run allocated counts; the peak includes the interpreter with numpy, gymnasium, numba
 and hev_gym, whose own peak before the workload is reported beside it (``*_baseline_MiB``). ``kernel_compile_s`` also runs in fresh subprocesses
 (``benchmarks/compile.py`` says exactly what it measures). The design loop
@@ -69,7 +69,19 @@ only with ``optimize=True``."""
 
 
 def peak_rss_MiB() -> float:
-    """Return this process's peak resident set size so far [MiB]."""
+    """Return this process's peak resident set size so far [MiB].
+
+    On Linux the high-water mark of the process's own memory (``VmHWM`` of
+    ``/proc/self/status``): ``ru_maxrss`` would not do there, as a process started from a
+    bigger one inherits its parent's peak across fork and exec. Elsewhere ``ru_maxrss``.
+    """
+    try:
+        with open("/proc/self/status") as f:
+            for line in f:
+                if line.startswith("VmHWM:"):
+                    return int(line.split()[1]) / 1024.0  # kB
+    except OSError:
+        pass
     import resource
 
     peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss

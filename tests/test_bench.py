@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 import types
 
 import pytest
@@ -50,6 +51,20 @@ def test_run_script_reads_the_json_a_script_prints_and_names_a_failure(monkeypat
 
 def test_peak_rss_is_a_plausible_size_in_MiB():
     assert 10.0 < bench.peak_rss_MiB() < 1e6
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="VmHWM is Linux's")
+def test_a_subprocess_reports_its_own_peak_not_its_parents():
+    import subprocess
+
+    import numpy as np
+
+    ballast = np.ones(200 * 2**20 // 8)  # 200 MiB in this process
+    code = "import hev_gym.bench as b; print(b.peak_rss_MiB())"
+    child = float(subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                                 check=True).stdout)
+    assert child < bench.peak_rss_MiB() - 150.0
+    del ballast
 
 
 def test_markdown_table_lists_every_key_with_its_goal():
