@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import signal
 import sys
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -70,6 +71,15 @@ def cmd_optimize(args: argparse.Namespace) -> int:
         return 0
     if args.alpha is None:
         raise ValueError("--alpha is required: αFO of (120), e.g. --alpha 1 (T13: 100, 1, 0.01)")
+    # a SIGINT can land in a C extension's import or in a worker pool, which then fail with
+    # their own errors: once one arrived, any failure counts as the interruption
+    interrupted = []
+
+    def on_sigint(signum: int, frame: Any) -> None:
+        interrupted.append(signum)
+        raise KeyboardInterrupt
+
+    previous = signal.signal(signal.SIGINT, on_sigint)
     try:
         result = optimize(
             alpha=args.alpha, params=args.params, generations=args.generations, popsize=args.popsize,
@@ -77,7 +87,15 @@ def cmd_optimize(args: argparse.Namespace) -> int:
             resume=args.resume, base_vehicle=args.vehicle, policy=args.policy, track=args.track,
             progress=not args.quiet,
         )
+    except Exception:
+        if not interrupted:
+            raise
+        result = None
     except KeyboardInterrupt:
+        result = None
+    finally:
+        signal.signal(signal.SIGINT, previous)
+    if result is None:
         ckpt = Path(args.out) / CHECKPOINT_NAME
         where = (f"{ckpt} holds the last complete generation; run the same command with --resume to continue"
                  if ckpt.exists() else "no generation was complete, nothing to resume")
