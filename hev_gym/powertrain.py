@@ -27,7 +27,6 @@ from numpy.typing import ArrayLike
 from hev_gym.kernels import powertrain as pk
 from hev_gym.kernels.jit import FixedTypes
 from hev_gym.kernels.tables import CLUTCH_EFFICIENCY, powertrain_tables
-from hev_gym.psd import saturate_split
 from hev_gym.vehicle import Vehicle
 
 __all__ = [
@@ -40,7 +39,6 @@ __all__ = [
     "aecms_split",
     "path_limits",
     "solve",
-    "traction_split",
 ]
 
 LOSS_NAMES = (
@@ -148,23 +146,6 @@ def path_limits(
     cols = [out[:, j].reshape(shape) for j in range(out.shape[1])]
     cols[6] = cols[6] > 0.0
     return tuple(cols)
-
-
-def traction_split(
-    eta_diff: float, throttle_pedal: np.ndarray, split: np.ndarray, limits: tuple
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Return (Cw, Ce, Ct) [N·m at the wheels]: the driver's demand Cw = k·(Ce,Max + Ct,Max)
-    and its electric and thermal shares, split by u and saturated per Fig. 18 / (23),
-    before any braking (the traction convention of (8); see
-    :func:`hev_gym.kernels.powertrain.traction_limits`). ``limits`` is the
-    :func:`path_limits` tuple; ``throttle_pedal`` and ``split`` are already clipped.
-    """
-    ct_max, ce_max, ce_min = limits[0], limits[1], limits[2]
-    e_max = np.where(ce_max >= 0, ce_max, ce_max * eta_diff**2)
-    e_min = np.where(ce_min >= 0, ce_min, ce_min * eta_diff**2)
-    cw = throttle_pedal * (e_max + ct_max)
-    ce, ct = saturate_split(cw, split, e_max, e_min, ct_max)
-    return cw, ce, ct
 
 
 def solve(

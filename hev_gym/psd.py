@@ -15,6 +15,8 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from hev_gym.checks import require_int, require_range
+from hev_gym.kernels import powertrain as pk
+from hev_gym.kernels.driveline import broadcast_flat
 
 
 @dataclass(frozen=True)
@@ -58,53 +60,20 @@ def saturate_split(
     electric_min_Nm: ArrayLike,
     thermal_max_Nm: ArrayLike,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Return (electric_Nm, thermal_Nm) wheel torques after the Fig. 18 saturation logic.
+    """Return (electric_Nm, thermal_Nm) wheel torques after the Fig. 18 saturation, over
+    broadcast arrays (:func:`hev_gym.kernels.powertrain.saturate_split`)."""
+    shape, flat = broadcast_flat(demand_Nm, split, electric_max_Nm, electric_min_Nm,
+                                 thermal_max_Nm)
+    ce = np.empty(flat[0].size)
+    ct = np.empty(flat[0].size)
+    pk.saturate_split_many(*flat, ce, ct)
+    return ce.reshape(shape)[()], ct.reshape(shape)[()]
 
-    ``demand_Nm`` is Cw ≥ 0, ``split`` u ∈ [-1, 1]. ``electric_max_Nm`` ≥ 0 is Ce,Max
-    (motoring), ``electric_min_Nm`` ≤ 0 the generating limit, ``thermal_max_Nm`` ≥ 0 is
-    Ct,Max. The path asked for more than it has runs at its limit and the rest goes to
-    the other path (Fig. 18); if both saturate the demand is not met. For u < 0 the
-    engine covers Cw plus the charging torque; if the engine cannot, the charging torque
-    shrinks, and a charging torque beyond the generator limit is cut (the engine then
-    produces less): the wheel torque always equals Ce + Ct.
-    """
-    cw = np.asarray(demand_Nm, dtype=float)
-    u = np.asarray(split, dtype=float)
-    e_max = np.asarray(electric_max_Nm, dtype=float)
-    e_min = np.asarray(electric_min_Nm, dtype=float)
-    t_max = np.asarray(thermal_max_Nm, dtype=float)
-    ce = u * cw  # (23)
-    # generating request beyond the generator's limit is cut
-    ce = np.maximum(ce, e_min)
-    ct = cw - ce
-    # electric path over its limit: it runs at Ce,Max, the engine takes the rest (Fig. 18).
-    # Ce,Max < 0 means the motor cannot even feed its own losses from the battery: it
-    # then drags, and the engine carries the demand (never the drag itself).
-    over_e = ce > e_max
-    ce = np.where(over_e, e_max, ce)
-    ct = np.where(over_e, cw - np.maximum(e_max, 0.0), ct)
-    # thermal path over its limit: engine at full load, the motor takes the rest
-    over_t = ct > t_max
-    ct = np.where(over_t, t_max, ct)
-    ce = np.where(over_t, np.minimum(cw - t_max, e_max), ce)
-    return ce, ct
+equivalent_fuel_rate_kg_s = pk.equivalent_fuel_rate_kg_s
+"""J of (22) for one step (the kernel's; scalars)."""
 
 
 def adapt_equivalence_factor(s_prev: float, s_prev2: float, soc: float, design: PsdDesign) -> float:
-    """Return s(t) by (24): the mean of the two previous values plus kP·(SOCref − SOC)."""
-    return 0.5 * (s_prev + s_prev2) + design.kp * (design.soc_ref - soc)
-
-
-def equivalent_fuel_rate_kg_s(
-    fuel_rate_kg_s: ArrayLike,
-    electrochemical_power_W: ArrayLike,
-    s: float,
-    lhv_J_kg: float,
-) -> np.ndarray:
-    """Return the equivalent fuel rate J of (22).
-
-    J = ṁφ + s·P_ec/LHV, with P_ec = −Ebat·dSOC/dt the electrochemical power taken
-    from the battery (positive when discharging). The thesis writes + s·Ebat/LHV·dSOC/dt,
-    which would reward discharging; the sign is corrected here (docs/deviations.md).
-    """
-    return np.asarray(fuel_rate_kg_s) + s * np.asarray(electrochemical_power_W) / lhv_J_kg
+    """Return s(t) by (24) with the design's kP and SOCref (the kernel's formula)."""
+    return float(pk.equivalence_factor(float(s_prev), float(s_prev2), float(soc), float(design.kp),
+                                       float(design.soc_ref)))

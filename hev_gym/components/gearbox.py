@@ -46,8 +46,6 @@ optimisation parameters ωt,min/ωt,max and are converted once in the runtime ob
 from __future__ import annotations
 
 import functools
-import math
-import operator
 from dataclasses import dataclass
 
 import numpy as np
@@ -55,6 +53,8 @@ from numpy.typing import ArrayLike
 
 from hev_gym.checks import require_range
 from hev_gym.constants import RPM_TO_RAD_S
+from hev_gym.kernels.driveline import broadcast_flat
+from hev_gym.kernels.powertrain import schedule_gear_many
 
 N_GEARS = 6
 """Number of forward gears of the thesis gearbox (§13)."""
@@ -311,115 +311,23 @@ class Gearbox:
     ) -> np.ndarray:
         """Return the gear (1..6) the schedule selects from the current ``gear``.
 
-        Pure and vectorised over arrays of gears, shaft speeds, throttles (kt in [0, 1])
-        and braking loads (kb in [0, 1]), which broadcast; see the module docstring for
-        the lines and the guards. The shaft speed is taken as |ωsh| (a car rolling
-        backwards is scheduled like one rolling forwards). Braking (kb > 0) takes
-        precedence over throttle.
+        Vectorised over arrays of gears, shaft speeds, throttles (kt in [0, 1]) and
+        braking loads (kb in [0, 1]), which broadcast; the lines and guards are those of
+        :func:`hev_gym.kernels.powertrain.schedule_gear_at` (module docstring). The shaft
+        speed is taken as |ωsh|. Braking (kb > 0) takes precedence over throttle.
         """
-        n = self.n_gears
-        g = _gear_index(gear, n) + 1
-        w_sh = np.abs(np.asarray(shaft_speed_rad_s, dtype=float))
-        kb = np.asarray(brake, dtype=float)
-        w = w_sh[..., None] * self.ratios  # (87) engine speed in every gear, falls with gear
-        h = self.design.hysteresis
-
-        # up-shift: first gear whose engine speed is not above the line (none when braking)
-        w_up = self.upshift_speed_rad_s(throttle)
-        n_above = np.sum(w > w_up[..., None], axis=-1)
-        n_idle_ok = np.sum(w >= self.idle_speed_rad_s / (1.0 - h), axis=-1)
-        up = np.maximum(g, np.minimum(np.minimum(n_above + 1, n), n_idle_ok))
-        up = np.where(kb > 0.0, g, up)
-
-        # down-shift: lowest gear that keeps the engine under the down-shift line
-        w_dn = self._downshift_from_up(w_up, kb)
-        n_below = np.sum(w < w_dn[..., None], axis=-1)
-        new = np.where(up > g, up, np.minimum(g, n + 1 - n_below))
-
-        # guards: idle (lower gear exists), then over-speed (higher gear exists) wins
-        w_new = w_sh * self.ratios[new - 1]
-        if np.any(w_new < self.idle_speed_rad_s):
-            n_at_idle = np.sum(w >= self.idle_speed_rad_s, axis=-1)
-            new = np.where(
-                w_new < self.idle_speed_rad_s, np.maximum(1, np.minimum(new, n_at_idle)), new
-            )
-            w_new = w_sh * self.ratios[new - 1]
-        if np.any(w_new > self.max_engine_speed_rad_s):
-            n_over = np.sum(w > self.max_engine_speed_rad_s, axis=-1)
-            new = np.where(w_new > self.max_engine_speed_rad_s, np.minimum(n, n_over + 1), new)
-        return np.asarray(new, dtype=int)[()]
-
-    def select_gear_scalar(
-        self, gear: int, shaft_speed_rad_s: float, throttle: float, brake: float
-    ) -> int:
-        """Return the gear :meth:`select_gear` selects, for one state in plain floats.
-
-        Same lines, guards and comparisons as :meth:`select_gear` (the engine speed in
-        every gear is the same product ``|ωsh|·ig``, the lines the same expressions), so
-        the result is identical, NaN inputs included; about 3 µs instead of about 80 µs
-        of numpy overhead. ``gear`` must be a whole number in 1..6 (``ValueError``
-        otherwise, as :meth:`select_gear`).
-        """
-        n = self.n_gears
-        g = _gear_scalar(gear, n)
-        ratios, idle, idle_up, w_max, w_lo, w_span, t_lo, t_span, b_lo, b_span, keep = (
-            self._schedule_floats
-        )
-        w_sh = abs(float(shaft_speed_rad_s))
-        kb = float(brake)
-        w = [w_sh * r for r in ratios]  # (87) engine speed in every gear
-        # up-shift line ω_up(kt); np.maximum/np.minimum keep NaN, so do these comparisons
-        x = (float(throttle) - t_lo) / t_span
-        x = 0.0 if x < 0.0 else x
-        x = 1.0 if x > 1.0 else x
-        w_up = w_lo + w_span * x
-        if kb > 0.0:
-            x = (kb - b_lo) / b_span
-            x = 0.0 if x < 0.0 else x
-            x = 1.0 if x > 1.0 else x
-            w_dn = keep * (w_lo + w_span * x)
-        else:
-            w_dn = keep * w_up
-        n_above = n_idle_ok = n_below = 0
-        for wi in w:
-            if wi > w_up:
-                n_above += 1
-            if wi >= idle_up:
-                n_idle_ok += 1
-            if wi < w_dn:
-                n_below += 1
-        # up-shift: first gear whose engine speed is not above the line (none when braking)
-        if kb > 0.0:
-            up = g
-        else:
-            up = min(n_above + 1, n)
-            up = up if up <= n_idle_ok else n_idle_ok
-            up = g if g >= up else up
-        # down-shift: lowest gear that keeps the engine under the down-shift line
-        new = up if up > g else min(g, n + 1 - n_below)
-        # guards: idle (lower gear exists), then over-speed (higher gear exists) wins
-        w_new = w_sh * ratios[new - 1]
-        if w_new < idle:
-            n_at_idle = 0
-            for wi in w:
-                if wi >= idle:
-                    n_at_idle += 1
-            new = max(1, min(new, n_at_idle))
-            w_new = w_sh * ratios[new - 1]
-        if w_new > w_max:
-            n_over = 0
-            for wi in w:
-                if wi > w_max:
-                    n_over += 1
-            new = min(n, n_over + 1)
-        return new
+        g = _gear_index(gear, self.n_gears) + 1
+        shape, (gf, w, k, kb) = broadcast_flat(g, shaft_speed_rad_s, throttle, brake)
+        out = np.empty(gf.size, dtype=np.int64)
+        schedule_gear_many(*self._schedule_floats, gf.astype(np.int64), w, k, kb, out)
+        return out.reshape(shape)[()]
 
     @functools.cached_property
     def _schedule_floats(self) -> tuple:
-        """Return the schedule's constants as Python floats for :meth:`select_gear_scalar`."""
+        """Return the schedule's constants as the arguments of ``schedule_gear_many``."""
         d = self.design
         return (
-            [float(r) for r in self.ratios],
+            np.ascontiguousarray(self.ratios, dtype=np.float64),
             float(self.idle_speed_rad_s),
             float(self.idle_speed_rad_s / (1.0 - d.hysteresis)),
             float(self.max_engine_speed_rad_s),
@@ -461,23 +369,6 @@ def _gear_index(gear, n_gears: int) -> np.ndarray:
     if np.any((g < 1) | (g > n_gears)):
         raise ValueError(f"gear={gear!r} is out of range; allowed gears are 1..{n_gears}")
     return g - 1
-
-
-def _gear_scalar(gear, n_gears: int) -> int:
-    """Return one 1-based gear as an ``int``; raise as :func:`_gear_index` does."""
-    try:
-        g = operator.index(gear)
-    except TypeError:
-        try:
-            gf = float(gear)
-        except (TypeError, ValueError):
-            gf = math.nan
-        if not math.isfinite(gf) or gf != round(gf):
-            raise ValueError(f"gear={gear!r} must be whole numbers in 1..{n_gears}") from None
-        g = int(gf)
-    if g < 1 or g > n_gears:
-        raise ValueError(f"gear={gear!r} is out of range; allowed gears are 1..{n_gears}")
-    return g
 
 
 # --------------------------------------------------------------------------- shifting

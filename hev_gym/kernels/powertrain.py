@@ -364,7 +364,15 @@ def saturate_split(
     cw: float, u: float, e_max: float, e_min: float, ct_max: float
 ) -> tuple[float, float]:
     """Return (Ce, Ct) [N·m at the wheels]: the demand Cw split by u (23) and saturated
-    per Fig. 18 (what one path cannot deliver moves to the other)."""
+    per Fig. 18.
+
+    ``cw`` is Cw ≥ 0, ``u`` ∈ [-1, 1]; ``e_max`` is Ce,Max (motoring), ``e_min`` ≤ 0 the
+    generating limit, ``ct_max`` ≥ 0 is Ct,Max. The path asked for more than it has runs
+    at its limit and the rest goes to the other path; if both saturate the demand is not
+    met. For u < 0 the engine covers Cw plus the charging torque; a charging torque beyond
+    the generator limit is cut. Ce,Max < 0 means the motor cannot even feed its own losses
+    from the battery: it then drags, and the engine carries the demand (never the drag).
+    """
     ce = u * cw  # (23)
     ce = ce if ce >= e_min else e_min
     ct = cw - ce
@@ -577,7 +585,7 @@ def aecms_costs(
     J = ṁφ + s·P_ec/LHV (22) of the step :func:`solve` would take with that split (no
     braking), plus :data:`SHORTFALL_KG_S_PER_NM` per N·m of demand the split fails to
     deliver. The thesis writes + s·Ebat/LHV·dSOC/dt, which rewards discharging; the sign
-    is corrected (docs/deviations). The path limits are computed once per call.
+    is corrected (:func:`equivalent_fuel_rate_kg_s`). The path limits are computed once.
     """
     (
         ct_max, ce_max, ce_min, w_sh, w_t, ig, available, eta_gb, j_t, ty_t, ocv,
@@ -604,7 +612,7 @@ def aecms_costs(
         l_etm, l_vsi, p_bus, p_bat, i_bat, p_ec = _electric_chain(
             tb, c_etm, w_sh, tmax_sh, i_sh, tx_sh, ocv, p_dis_max, p_chg_max
         )
-        j = fuel + s * p_ec / tb.lhv_J_kg  # (22)
+        j = equivalent_fuel_rate_kg_s(fuel, p_ec, s, tb.lhv_J_kg)  # (22)
         shortfall = cw - c_axle
         j = j + SHORTFALL_KG_S_PER_NM * (shortfall if shortfall >= 0.0 else 0.0)
         costs[n] = j
@@ -640,42 +648,64 @@ def aecms_split(
 
 
 @jit
+def equivalence_factor(s_prev: float, s_prev2: float, soc: float, kp: float,
+                       soc_ref: float) -> float:
+    """Return s(t) by (24): the mean of the two previous values plus kP·(SOCref − SOC)."""
+    return 0.5 * (s_prev + s_prev2) + kp * (soc_ref - soc)
+
+
+@jit
 def adapt_equivalence_factor(
     tb: PowertrainTables, s_prev: float, s_prev2: float, soc: float
 ) -> float:
-    """Return s(t) by (24): the mean of the two previous values plus kP·(SOCref − SOC)."""
-    return 0.5 * (s_prev + s_prev2) + tb.psd_kp * (tb.psd_soc_ref - soc)
+    """Return s(t) by (24) with the vehicle's kP and SOCref (:func:`equivalence_factor`)."""
+    return equivalence_factor(s_prev, s_prev2, soc, tb.psd_kp, tb.psd_soc_ref)
+
+
+@jit
+def equivalent_fuel_rate_kg_s(fuel_rate_kg_s: float, electrochemical_power_W: float, s: float,
+                              lhv_J_kg: float) -> float:
+    """Return the equivalent fuel rate J = ṁφ + s·P_ec/LHV of (22) [kg/s].
+
+    P_ec = −Ebat·dSOC/dt is the electrochemical power taken from the battery (> 0 when
+    discharging). The thesis writes + s·Ebat/LHV·dSOC/dt, which would reward discharging;
+    the sign is corrected (docs/deviations).
+    """
+    return fuel_rate_kg_s + s * electrochemical_power_W / lhv_J_kg
 
 
 # --------------------------------------------------------------------------- gearbox
 
 
 @jit
-def schedule_gear(
-    tb: PowertrainTables, gear: int, shaft_speed_rad_s: float, throttle: float, brake: float
+def schedule_gear_at(
+    ratios: np.ndarray, idle_rad_s: float, idle_up_rad_s: float, max_speed_rad_s: float,
+    speed_min_rad_s: float, speed_span_rad_s: float, throttle_min: float, throttle_span: float,
+    brake_min: float, brake_span: float, keep: float, gear: int, shaft_speed_rad_s: float,
+    throttle: float, brake: float,
 ) -> int:
-    """Return the gear (1..6) the shift schedule selects from ``gear`` (§13.1).
+    """Return the gear the shift schedule of §13.1 selects from ``gear``.
 
-    Up-shift and down-shift lines on (ωsh, kt) and (ωsh, kb) between ωt,min and ωt,max
-    with the hysteresis; then the guards: idle (a lower gear exists), then over-speed (a
-    higher gear exists) wins. Braking (kb > 0) never up-shifts. ``throttle`` is what the
-    schedule reads as load (the driver's pedal k).
+    Up-shift line ω_up(kt) = ωt,min + (ωt,max − ωt,min)·clip((kt − kt,min)/(kt,max −
+    kt,min), 0, 1), the down-shift line (1 − h)·ω_up(kt), or (1 − h)·ω(kb) with the brake
+    load when braking (kb > 0, which never up-shifts); up-shift to the first gear whose
+    engine speed is not above the line (and at least ``idle_up`` = idle/(1 − h)),
+    down-shift to the lowest gear keeping it under the down-shift line; then the guards:
+    idle (a lower gear exists), then over-speed (a higher gear exists) wins. The shaft
+    speed is taken as |ωsh|; NaN inputs leave the gear where the comparisons put it.
     """
-    ratios = tb.gear_ratios
     n = ratios.shape[0]
     g = 1 if gear < 1 else (n if gear > n else gear)
     w_sh = abs(shaft_speed_rad_s)
-    x = (throttle - tb.shift_throttle_min) / tb.shift_throttle_span
+    x = (throttle - throttle_min) / throttle_span
     x = 0.0 if x < 0.0 else (1.0 if x > 1.0 else x)
-    w_up = tb.shift_speed_min_rad_s + tb.shift_speed_span_rad_s * x
+    w_up = speed_min_rad_s + speed_span_rad_s * x
     if brake > 0.0:
-        x = (brake - tb.shift_brake_min) / tb.shift_brake_span
+        x = (brake - brake_min) / brake_span
         x = 0.0 if x < 0.0 else (1.0 if x > 1.0 else x)
-        w_dn = tb.shift_keep * (tb.shift_speed_min_rad_s + tb.shift_speed_span_rad_s * x)
+        w_dn = keep * (speed_min_rad_s + speed_span_rad_s * x)
     else:
-        w_dn = tb.shift_keep * w_up
-    idle = tb.shift_idle_rad_s
-    w_max = tb.gearbox_max_speed_rad_s
+        w_dn = keep * w_up
     n_above = 0
     n_idle_ok = 0
     n_below = 0
@@ -683,7 +713,7 @@ def schedule_gear(
         wi = w_sh * r  # (87) engine speed in every gear
         if wi > w_up:
             n_above += 1
-        if wi >= tb.shift_idle_up_rad_s:
+        if wi >= idle_up_rad_s:
             n_idle_ok += 1
         if wi < w_dn:
             n_below += 1
@@ -695,21 +725,51 @@ def schedule_gear(
         up = g if g >= up else up
     new = up if up > g else (g if g < n + 1 - n_below else n + 1 - n_below)
     w_new = w_sh * ratios[new - 1]
-    if w_new < idle:
+    if w_new < idle_rad_s:
         n_at_idle = 0
         for r in ratios:
-            if w_sh * r >= idle:
+            if w_sh * r >= idle_rad_s:
                 n_at_idle += 1
         new = new if new < n_at_idle else n_at_idle
         new = 1 if new < 1 else new
         w_new = w_sh * ratios[new - 1]
-    if w_new > w_max:
+    if w_new > max_speed_rad_s:
         n_over = 0
         for r in ratios:
-            if w_sh * r > w_max:
+            if w_sh * r > max_speed_rad_s:
                 n_over += 1
         new = n if n < n_over + 1 else n_over + 1
     return new
+
+
+@jit
+def schedule_gear(
+    tb: PowertrainTables, gear: int, shaft_speed_rad_s: float, throttle: float, brake: float
+) -> int:
+    """Return the gear the vehicle's shift schedule selects (:func:`schedule_gear_at`);
+    ``throttle`` is what the schedule reads as load (the driver's pedal k)."""
+    return schedule_gear_at(
+        tb.gear_ratios, tb.shift_idle_rad_s, tb.shift_idle_up_rad_s, tb.gearbox_max_speed_rad_s,
+        tb.shift_speed_min_rad_s, tb.shift_speed_span_rad_s, tb.shift_throttle_min,
+        tb.shift_throttle_span, tb.shift_brake_min, tb.shift_brake_span, tb.shift_keep, gear,
+        shaft_speed_rad_s, throttle, brake,
+    )
+
+
+@jit
+def schedule_gear_many(
+    ratios: np.ndarray, idle_rad_s: float, idle_up_rad_s: float, max_speed_rad_s: float,
+    speed_min_rad_s: float, speed_span_rad_s: float, throttle_min: float, throttle_span: float,
+    brake_min: float, brake_span: float, keep: float, gear: np.ndarray,
+    shaft_speed_rad_s: np.ndarray, throttle: np.ndarray, brake: np.ndarray, out: np.ndarray,
+) -> None:
+    """Write :func:`schedule_gear_at` of every entry (1-D inputs of one length)."""
+    for k in range(gear.shape[0]):
+        out[k] = schedule_gear_at(
+            ratios, idle_rad_s, idle_up_rad_s, max_speed_rad_s, speed_min_rad_s,
+            speed_span_rad_s, throttle_min, throttle_span, brake_min, brake_span, keep,
+            gear[k], shaft_speed_rad_s[k], throttle[k], brake[k],
+        )
 
 
 @jit
@@ -868,3 +928,11 @@ def shift_state(tb: PowertrainTables, P: np.ndarray, wheel_speed_rad_s: float,
     P[P_TARGET_GEAR] = target
     P[P_SHIFT_TIMER] = timer
     return g
+
+
+@jit
+def saturate_split_many(cw: np.ndarray, u: np.ndarray, e_max: np.ndarray, e_min: np.ndarray,
+                        ct_max: np.ndarray, ce_out: np.ndarray, ct_out: np.ndarray) -> None:
+    """Write :func:`saturate_split` of every entry (1-D inputs of one length)."""
+    for n in range(cw.shape[0]):
+        ce_out[n], ct_out[n] = saturate_split(cw[n], u[n], e_max[n], e_min[n], ct_max[n])
