@@ -31,6 +31,7 @@ import numpy as np
 
 from hev_gym.checks import require_range, unknown_name_error
 from hev_gym.constants import GRAVITY_M_S2
+from hev_gym.kernels.chassis import ackermann_angles_rad as _ackermann
 
 WHEEL_ORDER = ("front_left", "front_right", "rear_left", "rear_right")
 """Order of every per-wheel (4,) array."""
@@ -290,18 +291,10 @@ class ChassisSetup:
 
 def ackermann_angles_rad(rack_m: float, steering_ratio_rad_per_m: float, wheelbase_m: float,
                          track_m: float) -> tuple[float, float]:
-    """Return the (left, right) front road-wheel angles [rad] (> 0 left) for a rack travel.
-
-    The rack sets the mean (bicycle) angle δ0 = −ratio·Δrp (Δrp > 0 is a right turn,
-    §14.2). Ackermann geometry puts both wheel axes through one centre on the rear-axle
-    line at R = L/tan δ0 from the car's centreline, so tan δ = L/(R ∓ wv/2):
-    ``tan δl = L·tan δ0/(L − wv/2·tan δ0)``, ``tan δr = L·tan δ0/(L + wv/2·tan δ0)``.
-    The inner wheel steers more; δ0 = 0 gives exactly 0.
-    """
-    t0 = math.tan(-steering_ratio_rad_per_m * rack_m)
-    lt = wheelbase_m * t0
-    half = 0.5 * track_m * t0
-    return math.atan2(lt, wheelbase_m - half), math.atan2(lt, wheelbase_m + half)
+    """Return the (left, right) front road-wheel angles [rad] (> 0 left) for a rack travel
+    (:func:`hev_gym.kernels.chassis.ackermann_angles_rad`, Ackermann geometry)."""
+    return _ackermann(float(rack_m), float(steering_ratio_rad_per_m), float(wheelbase_m),
+                      float(track_m))
 
 
 # --------------------------------------------------------------------------- command / state

@@ -173,22 +173,9 @@ class CycleTables(NamedTuple):
 
 @jit
 def interp(xs: np.ndarray, ys: np.ndarray, x: float) -> float:
-    """Return the piecewise-linear ys(x), held at the end values outside [xs0, xsn].
-
-    The cell is guessed from the mean spacing and walked to (one step on an even trace).
-    """
-    n = xs.shape[0]
-    if x <= xs[0]:
-        return ys[0]
-    if x >= xs[n - 1]:
-        return ys[n - 1]
-    i = int((x - xs[0]) / (xs[n - 1] - xs[0]) * (n - 1))
-    i = 0 if i < 0 else (n - 2 if i > n - 2 else i)
-    while i > 0 and x < xs[i]:
-        i -= 1
-    while i < n - 2 and x >= xs[i + 1]:
-        i += 1
-    return ys[i] + (x - xs[i]) * (ys[i + 1] - ys[i]) / (xs[i + 1] - xs[i])
+    """Return the piecewise-linear ys(x), held at the end values outside [xs0, xsn]."""
+    i, t = pk.locate(xs, x)
+    return ys[i] + t * (ys[i + 1] - ys[i])
 
 
 @jit

@@ -107,23 +107,6 @@ class LapTables(NamedTuple):
 
 
 @jit
-def ackermann_angles_rad(rack_m: float, steering_ratio_rad_per_m: float, wheelbase_m: float,
-                         track_m: float) -> tuple[float, float]:
-    """Return the (left, right) front road-wheel angles [rad] (> 0 left) for a rack travel.
-
-    The rack sets the mean (bicycle) angle δ0 = −ratio·Δrp (Δrp > 0 is a right turn,
-    §14.2). Ackermann geometry puts both wheel axes through one centre on the rear-axle
-    line at R = L/tan δ0 from the car's centreline, so tan δ = L/(R ∓ wv/2):
-    ``tan δl = L·tan δ0/(L − wv/2·tan δ0)``, ``tan δr = L·tan δ0/(L + wv/2·tan δ0)``.
-    The inner wheel steers more; δ0 = 0 gives exactly 0.
-    """
-    t0 = math.tan(-steering_ratio_rad_per_m * rack_m)
-    lt = wheelbase_m * t0
-    half = 0.5 * track_m * t0
-    return math.atan2(lt, wheelbase_m - half), math.atan2(lt, wheelbase_m + half)
-
-
-@jit
 def point_readout(cht: PointTables, C: np.ndarray, steer_left_rad: float,
                   steer_right_rad: float, R: np.ndarray) -> None:
     """Write the point chassis's readout: pose, body velocities, speed, the per-wheel
@@ -282,7 +265,7 @@ def point_steps(
             lim = lc.rack_limit_m
             rack = cmd[8]
             rack = -lim if rack < -lim else (lim if rack > lim else rack)
-            sl, sr = ackermann_angles_rad(rack, lc.steering_ratio_rad_per_m, lc.wheelbase_m,
+            sl, sr = kch.ackermann_angles_rad(rack, lc.steering_ratio_rad_per_m, lc.wheelbase_m,
                                           lc.track_front_m)
             healthy = kch.point_step(cht, C, cmd[0:4], cmd[4:8], sl, sr, mass_kg, n_physics)
             point_readout(cht, C, sl, sr, R)
