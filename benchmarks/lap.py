@@ -21,7 +21,13 @@ from hev_gym.evaluate import run_episode
 
 
 def lap_rtf(chassis: str, vehicle: str) -> tuple[float, dict]:
-    """Return (simulated s per wall s, result row) of one A-ECMS lap."""
+    """Return (simulated s per wall s, result row) of one A-ECMS lap.
+
+    One step of another env first, so that loading (or, after a source change, compiling)
+    the kernels is not timed."""
+    warm = gym.make("HEVLap-v0", vehicle=vehicle, chassis=chassis, control="split")
+    obs, _ = warm.reset(seed=0)
+    warm.step(AECMSPolicy(warm).predict(obs)[0])
     env = gym.make("HEVLap-v0", vehicle=vehicle, chassis=chassis, control="split")
     row, _ = run_episode(env, AECMSPolicy(env), seed=0)
     return row["realtime_factor"], row

@@ -78,9 +78,12 @@ def single_env_steps_per_s(episodes: int = 1) -> float:
 
 
 def single_udds_wall_s() -> tuple[float, dict]:
-    """Return (wall time of one UDDS episode with A-ECMS, its last info)."""
+    """Return (wall time of one UDDS episode with A-ECMS, its last info), after one
+    untimed warm-up step and a reset."""
     env = gym.make("HEVCycle-v0", cycle="UDDS", control="split")
     pol = AECMSPolicy(env)
+    obs, _ = env.reset(seed=0)
+    env.step(pol.predict(obs)[0])  # warm-up: the kernels loaded (or compiled), not timed
     obs, _ = env.reset(seed=0)
     t0 = time.perf_counter()
     while True:
