@@ -54,20 +54,7 @@ def test_a_short_soak_stays_finite_and_warning_free(case):
     assert row["episodes"] >= 2, row  # the episodes ended and were reset
 
 
-PEDAL_CYCLE_AUDIT = pytest.mark.xfail(
-    strict=True,
-    reason="with the pedal in the agent's hands (driver, full) the cycle envs' audit is open by "
-           "0.25-1 % at inner_dt = 0.1 s: the residual of a powertrain read at the sub-step's start "
-           "speed against a chassis at its mean speed grows with throttle/brake chatter and clutch "
-           "events (it falls to ~0.01 % at inner_dt = 0.02 s; each side alone closes)",
-)
-
-
-@pytest.mark.parametrize("case", [
-    pytest.param(c, marks=PEDAL_CYCLE_AUDIT, id=_id(c))
-    if c[0].startswith("cycle") and c[1] in ("driver", "full") else pytest.param(c, id=_id(c))
-    for c in CASES
-])
+@pytest.mark.parametrize("case", [pytest.param(c, id=_id(c)) for c in CASES])
 def test_a_short_soak_closes_every_energy_audit(case):
     row = run(*case)
     assert row["audits_open"] == 0 and row["max_audit_error"] < soak_module.AUDIT_TOLERANCE, row

@@ -9,7 +9,9 @@ One env step of a car of ``HEVCycle-v0`` is ``n_inner`` sub-steps of ``dt``:
 3. the powertrain (:func:`~hev_gym.kernels.powertrain.solve_at_limits`), read at the
    sub-step's predicted mean wheel speed v + ½·a·Δt (the chassis's work is F·v̄·Δt, so a
    powertrain read at the start speed would deliver less power than the chassis absorbs:
-   an O(Δt) audit error; the predictor makes it O(Δt²));
+   an O(Δt) audit error; the predictor makes it O(Δt²)); where the prediction misses the
+   chassis's mean speed by more than :data:`CORRECTOR_TOL_M_S` (a jump in the pedal), it
+   is read once more at that speed;
 4. the 1-D chassis (1) (:func:`hev_gym.kernels.chassis.longitudinal_step`) with the effective mass (90) of the engaged gear (the ETM's alone
    when the engine is declutched), linearly implicit drag and Coulomb brakes and rolling
    resistance that only do what stopping needs;
@@ -139,6 +141,11 @@ LOG_FIELDS = (
 )
 """Columns of the optional per-sub-step log: the powertrain's inputs (wheel speed and
 SOC at the sub-step's start), the chassis's acceleration and the mass."""
+
+CORRECTOR_TOL_M_S = 0.01
+"""When the predicted mean speed of a sub-step misses the chassis's by more than this
+[m/s] (the acceleration jumped: a new pedal), the powertrain is read again at the
+chassis's mean speed, so that its work and the chassis's agree (SPEC §9 audit)."""
 
 ADAPT_TOLERANCE_S = 1e-12
 """s is adapted when the time since the last adaptation reaches Δt within this."""
@@ -307,17 +314,25 @@ def _sub_step(
     S[c, S_GEAR] = gear
     S[c, S_TARGET_GEAR] = target
     S[c, S_SHIFT_TIMER] = timer
-    pk.solve_at_limits(pt, lim, gear, w, k, kb, u, soc, dt, flows)
-    # (90) in the engaged gear; the ETM alone when the engine is declutched
-    on = flows[pk.F_ENGINE_ON] > 0.0
     lt = longitudinal(ct)
-    me = (lt.coupled_factors[gear - 1] if on else lt.declutched_factor) * mass
-    E[c, E_DRIVELINE_INERTIA] += 0.5 * (me - S[c, S_ME]) * v * v
-    friction_Nm = 2.0 * (flows[pk.F_FRONT_BRAKE] + flows[pk.F_REAR_BRAKE])
     re = ct.wheel_radius_m
-    v1, a1, drive_J, brake_J, rolling_J, drag_J = kch.longitudinal_step(
-        lt, v, flows[pk.F_AXLE_TORQUE] / re, friction_Nm / re, mass, me, dt
-    )
+    for attempt in range(2):
+        pk.solve_at_limits(pt, lim, gear, w, k, kb, u, soc, dt, flows)
+        # (90) in the engaged gear; the ETM alone when the engine is declutched
+        on = flows[pk.F_ENGINE_ON] > 0.0
+        me = (lt.coupled_factors[gear - 1] if on else lt.declutched_factor) * mass
+        friction_Nm = 2.0 * (flows[pk.F_FRONT_BRAKE] + flows[pk.F_REAR_BRAKE])
+        v1, a1, drive_J, brake_J, rolling_J, drag_J = kch.longitudinal_step(
+            lt, v, flows[pk.F_AXLE_TORQUE] / re, friction_Nm / re, mass, me, dt
+        )
+        # corrector: where the acceleration jumped (a new pedal), the predicted mean speed
+        # missed the step's; read the powertrain once more at the step's own mean speed
+        w_mid = 0.5 * (v + v1) / re
+        if attempt == 1 or abs(w_mid - w) * re <= CORRECTOR_TOL_M_S:
+            break
+        w = w_mid
+        lim = pk.path_limits(pt, gear, w, soc, dt)
+    E[c, E_DRIVELINE_INERTIA] += 0.5 * (me - S[c, S_ME]) * v * v
     if log.shape[1] > 0:
         log[c, i_log, 0] = w
         log[c, i_log, 1] = soc
