@@ -138,29 +138,32 @@ def cost_at(j_table: np.ndarray, s: float, lo: float, step: float, big: float) -
     return j_table[k0] * (1.0 - f) + j_table[k0 + 1] * f
 
 
-@parallel_jit
-def _stage(
-    weights: np.ndarray, cols: np.ndarray, fuel_t: np.ndarray, dsoc_t: np.ndarray,
-    infeasible_t: np.ndarray, grid: np.ndarray, j_next: np.ndarray, big: float,
-    out: np.ndarray,
+@jit
+def _backward(
+    weights: np.ndarray, cols: np.ndarray, fuel_kg: np.ndarray, dsoc: np.ndarray,
+    infeasible: np.ndarray, grid: np.ndarray, big: float, out: np.ndarray,
 ) -> None:
+    """Fill ``out[t]`` from ``out[t + 1]`` for t = n − 1 … 0 (one serial pass: a parallel
+    loop per stage would wait at a barrier per stage on a busy machine)."""
     lo = grid[0]
     step = grid[1] - grid[0]
-    ku = fuel_t.shape[1]
-    for p in prange(grid.shape[0]):
-        a0 = cols[p]
-        w0 = weights[p, 0]
-        w1 = weights[p, 1]
-        best = np.inf
-        for b in range(ku):
-            fuel = w0 * fuel_t[a0, b] + w1 * fuel_t[a0 + 1, b]
-            s_next = grid[p] + (w0 * dsoc_t[a0, b] + w1 * dsoc_t[a0 + 1, b])
-            if (w0 > 0.0 and infeasible_t[a0, b]) or (w1 > 0.0 and infeasible_t[a0 + 1, b]):
-                q = big + fuel
-            else:
-                q = fuel + cost_at(j_next, s_next, lo, step, big)
-            best = q if q < best else best
-        out[p] = best if best < big else big
+    ku = fuel_kg.shape[2]
+    for t in range(fuel_kg.shape[0] - 1, -1, -1):
+        j_next = out[t + 1]
+        for p in range(grid.shape[0]):
+            a0 = cols[p]
+            w0 = weights[p, 0]
+            w1 = weights[p, 1]
+            best = np.inf
+            for b in range(ku):
+                fuel = w0 * fuel_kg[t, a0, b] + w1 * fuel_kg[t, a0 + 1, b]
+                s_next = grid[p] + (w0 * dsoc[t, a0, b] + w1 * dsoc[t, a0 + 1, b])
+                if (w0 > 0.0 and infeasible[t, a0, b]) or (w1 > 0.0 and infeasible[t, a0 + 1, b]):
+                    q = big + fuel
+                else:
+                    q = fuel + cost_at(j_next, s_next, lo, step, big)
+                best = q if q < best else best
+            out[t, p] = best if best < big else big
 
 
 def interpolation_weights(nodes: np.ndarray, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -191,8 +194,7 @@ def backward_pass(
     cols, weights = interpolation_weights(nodes, grid)
     out = np.empty((n + 1, grid.size))
     out[n] = terminal_kg
-    for t in range(n - 1, -1, -1):
-        _stage(weights, cols, fuel_kg[t], dsoc[t], infeasible[t], grid, out[t + 1], big, out[t])
+    _backward(weights, np.ascontiguousarray(cols), fuel_kg, dsoc, infeasible, grid, big, out)
     return out
 
 
