@@ -203,16 +203,24 @@ class PointChassis(Chassis):
         self._steer = (0.0, 0.0)
 
     def adopt(self, steer_left_rad: float, steer_right_rad: float, rack_m: float,
-              healthy: bool) -> ChassisState:
-        """Return the state after a compiled loop stepped :attr:`flat_state` itself
+              healthy: bool) -> None:
+        """Take over the state a compiled loop stepped in :attr:`flat_state` itself
         (``kernels.lap.point_steps``): the loop's last steer angles and rack (clipped to
-        the rack limit), and whether the state stayed finite."""
+        the rack limit), and whether the state stayed finite; :attr:`state` is built
+        from it when read."""
         self._steer = (float(steer_left_rad), float(steer_right_rad))
         self._rack = self._clip_rack(float(rack_m))
         if not healthy:
             self._health = "nan"
-        self._state = self._make_state()
-        return self._state
+        self._stale = True  # built when read: a loop that reads its own readout never asks
+
+    @property
+    def state(self) -> ChassisState:
+        """Return the current state (``reset`` must have been called)."""
+        if getattr(self, "_stale", False):
+            self._stale = False
+            self._state = self._make_state()
+        return super().state
 
     def _set_mass(self, mass_kg: float) -> None:
         self._mass_kg = mass_kg  # Iz follows as m·kz² (kz fixed)

@@ -290,6 +290,7 @@ class HEVLapEnv(gym.Env):
         self._has_flows = False
         self._readout = np.zeros(kl.N_READOUT)
         self._command = np.zeros(kl.N_COMMAND)
+        self._trace_buffer = np.zeros((self.n_inner, 2))
         self._n_physics = int(round(self.inner_dt / self.chassis.physics_dt_s))
         self._lap_tables = kl.LapTables(
             wheelbase_m=float(d.chassis.wheelbase_m),
@@ -320,7 +321,7 @@ class HEVLapEnv(gym.Env):
         super().reset(seed=seed)
         x, y = self.track.position(0.0)
         heading = float(self.track.heading_rad(0.0))
-        self.state = self.chassis.reset(float(x), float(y), heading, 0.0)
+        self.chassis.reset(float(x), float(y), heading, 0.0)
         self.powertrain.reset(self.soc_init)
         self.pedal.reset()
         self.steering.reset()
@@ -410,15 +411,14 @@ class HEVLapEnv(gym.Env):
         dt = self.inner_dt
         if self.chassis_kind == "point":
             ch = self.chassis
-            trace = np.empty((self.n_inner, 2))
+            trace = self._trace_buffer
             n, healthy = _point_steps(
                 tb, tt, dtab, dl, ch.tables, lc, lap, pt_state, flows, pedal_state, steer_state,
                 ch.flat_state, readout, pedal, driver, u, self.n_inner, dt, self._n_physics,
                 float(ch.mass_kg), ch.health() is None, trace,
             )
             self._has_flows = True
-            self.state = ch.adopt(readout[kl.R_STEER_L], readout[kl.R_STEER_R],
-                                  lap[kl.L_RACK], healthy)
+            ch.adopt(readout[kl.R_STEER_L], readout[kl.R_STEER_R], lap[kl.L_RACK], healthy)
             self._trace.extend(map(tuple, trace[:n].tolist()))
             return
         cmd = self._command
@@ -427,7 +427,7 @@ class HEVLapEnv(gym.Env):
                             readout, pedal, driver, u, dt, cmd)
             self._has_flows = True
             vx0 = float(readout[kl.R_VX])
-            self.state = self.chassis.step(WheelCommand(cmd[0:4], cmd[4:8], float(cmd[8])), dt)
+            self.chassis.step(WheelCommand(cmd[0:4], cmd[4:8], float(cmd[8])), dt)
             self._read_chassis()
             self._trace.append((self.state.x_m, self.state.y_m))
             healthy = self.chassis.health() is None
@@ -452,6 +452,11 @@ class HEVLapEnv(gym.Env):
         if j is None or j[0] is not p or j[1] is not st:
             j = self._joint_driver = (p, st, join_driver_tables(p, st))
         return j[2]
+
+    @property
+    def state(self) -> Any:
+        """Return the chassis state (``ChassisState``: pose, velocities, wheels)."""
+        return self.chassis.state
 
     # -- the lap's memory, by name ----------------------------------------------------
     t_s = _lap_property(kl.L_T, "Lap clock [s].")
@@ -492,7 +497,7 @@ class HEVLapEnv(gym.Env):
         the powertrain's, adapted every Δt by (24).
         """
         k = self.record.throttle if throttle_pedal is None else float(throttle_pedal)
-        rear = self.state.wheel_speed_rad_s[2:]
+        rear = self._readout[kl.R_W_RL:kl.R_W_RR + 1]
         w_wheel = float(max(0.5 * (rear[0] + rear[1]), 0.0))
         return self.powertrain.aecms(w_wheel, k, self.decision_dt)
 
@@ -517,7 +522,7 @@ class HEVLapEnv(gym.Env):
         return out
 
     def _info(self, terms: dict[str, float]) -> dict[str, Any]:
-        st = self.state
+        r = self._readout
         lap = self._lap.tolist()
         pt = self.powertrain.state.values.tolist()
         if self._has_flows:
@@ -532,7 +537,7 @@ class HEVLapEnv(gym.Env):
         info = {
             "t_s": t,
             "distance_m": max(lap[kl.L_S], 0.0),
-            "speed_kmh": st.speed_m_s * 3.6,
+            "speed_kmh": float(r[kl.R_SPEED]) * 3.6,
             "gear": int(pt[P_GEAR]),
             "soc": pt[P_SOC],
             "fuel_g": pt[P_FUEL_USED] * 1000.0,
@@ -550,8 +555,8 @@ class HEVLapEnv(gym.Env):
             "esp_active": lap[kl.L_ESP] != 0.0,
             "failure": kl.FAILURES[code - 1] if code else None,
             "reward_terms": dict(terms),
-            "x_m": st.x_m,
-            "y_m": st.y_m,
+            "x_m": float(r[kl.R_X]),
+            "y_m": float(r[kl.R_Y]),
             "throttle_pedal": lap[kl.L_THROTTLE],
             "brake_pedal": lap[kl.L_BRAKE],
             "split": lap[kl.L_SPLIT],
@@ -561,15 +566,16 @@ class HEVLapEnv(gym.Env):
             info["lap_time_s"] = t
         return info
 
-    def _check_action(self, action) -> np.ndarray:
+    def _check_action(self, action) -> list[float]:
         a = np.asarray(action, dtype=np.float64)
         if a.shape != self.action_space.shape:
             raise ValueError(
                 f"action has shape {a.shape}; {self.control!r} control expects shape {self.action_space.shape}"
             )
-        if not np.all(np.isfinite(a)):
-            raise ValueError(f"action {a.tolist()!r} contains NaN or inf; allowed values are in [-1, 1]")
-        return np.clip(a, -1.0, 1.0)
+        values = a.tolist()
+        if not all(math.isfinite(v) for v in values):
+            raise ValueError(f"action {values!r} contains NaN or inf; allowed values are in [-1, 1]")
+        return [-1.0 if v < -1.0 else (1.0 if v > 1.0 else v) for v in values]
 
     # -- rendering ----------------------------------------------------------------------
     def render(self) -> np.ndarray | None:
