@@ -235,6 +235,43 @@ class MujocoChassis(Chassis):
         self._state = self._make_state(float(self._acc[M_AX]), read=False)
         return self._state
 
+    @property
+    def readout(self) -> np.ndarray:
+        """Return the state readout row (``kernels.chassis.MUJOCO_STATE``) the kernels write."""
+        return self._readout
+
+    def loop_arguments(self) -> tuple:
+        """Return what a compiled loop passes to :func:`hev_gym.kernels.chassis.mujoco_substeps`
+        for this chassis: (mj_step, model and data addresses, qpos, qvel, ctrl,
+        xfrc_applied, qfrc_applied, the warning counters and their last values, the
+        energy and measurement row)."""
+        m, d = self.model, self.data
+        return (_MJ_STEP, m._address, d._address, d.qpos, d.qvel, d.ctrl, d.xfrc_applied,
+                d.qfrc_applied, d.warning.number, self._warnings0, self._acc)
+
+    def adopt(self, rack_m: float, code: int, t0_s: float, physics_steps: int) -> None:
+        """Take over the state a compiled loop stepped in the mjData itself: the rack it
+        applied, the chassis code of its last step (0 sound, 1 not finite, 2 a MuJoCo
+        warning, 3 moved impossibly far), from MuJoCo time ``t0_s`` over
+        ``physics_steps`` physics steps; :attr:`state` is built when read."""
+        self._rack = float(rack_m)
+        if code == 3:
+            self._health = "mujoco reset"
+        else:
+            self._check_health(t0_s, physics_steps, code)
+        yaw = float(self._readout[2])
+        if math.isfinite(yaw):
+            self._yaw_ref = yaw
+        self._stale = True
+
+    @property
+    def state(self) -> ChassisState:
+        """Return the current state (``reset`` must have been called)."""
+        if getattr(self, "_stale", False):
+            self._stale = False
+            self._state = self._make_state(float(self._acc[M_AX]), read=False)
+        return super().state
+
     def floor_realtime_factor(self, seconds: float = 2.0) -> float:
         """Return simulated s per wall s of bare ``mj_step`` on this model, no tyre forces.
 

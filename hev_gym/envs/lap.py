@@ -10,7 +10,7 @@ import numpy as np
 from gymnasium import spaces
 from numpy.typing import ArrayLike
 
-from hev_gym.chassis.base import WheelCommand, make_chassis
+from hev_gym.chassis.base import make_chassis
 from hev_gym.checks import unknown_name_error
 from hev_gym.constants import GASOLINE_LHV_J_KG, GRAVITY_M_S2, RAD_S_TO_RPM
 from hev_gym.driver import PedalController, SteeringController
@@ -88,10 +88,9 @@ def _lap_property(index: int, doc: str, kind: type = float) -> property:
 
 
 _point_steps = FixedTypes(kl.point_steps)
+_mujoco_steps = FixedTypes(kl.mujoco_steps)
 _observe = FixedTypes(kl.observe)
 _LOOK_AHEAD = np.array(LOOK_AHEAD_M)
-_before_chassis = FixedTypes(kl.before_chassis)
-_after_chassis = FixedTypes(kl.after_chassis)
 
 
 class _StepRecord:
@@ -288,8 +287,9 @@ class HEVLapEnv(gym.Env):
         self._lap = np.zeros(kl.N_LAP_STATE)
         self._flows = np.zeros(N_FLOWS)
         self._has_flows = False
-        self._readout = np.zeros(kl.N_READOUT)
-        self._command = np.zeros(kl.N_COMMAND)
+        # the chassis readout row (kernels.lap R_*): the MuJoCo chassis's own, which its
+        # kernels write; the point chassis's is filled by the lap kernel
+        self._readout = (self.chassis.readout if chassis == "mujoco" else np.zeros(kl.N_READOUT))
         self._trace_buffer = np.zeros((self.n_inner, 2))
         self._n_physics = int(round(self.inner_dt / self.chassis.physics_dt_s))
         self._lap_tables = kl.LapTables(
@@ -421,19 +421,17 @@ class HEVLapEnv(gym.Env):
             ch.adopt(readout[kl.R_STEER_L], readout[kl.R_STEER_R], lap[kl.L_RACK], healthy)
             self._trace.extend(map(tuple, trace[:n].tolist()))
             return
-        cmd = self._command
-        for _ in range(self.n_inner):
-            _before_chassis(tb, dtab, dl, lc, lap, pt_state, flows, pedal_state, steer_state,
-                            readout, pedal, driver, u, dt, cmd)
-            self._has_flows = True
-            vx0 = float(readout[kl.R_VX])
-            self.chassis.step(WheelCommand(cmd[0:4], cmd[4:8], float(cmd[8])), dt)
-            self._read_chassis()
-            self._trace.append((self.state.x_m, self.state.y_m))
-            healthy = self.chassis.health() is None
-            if _after_chassis(tb, tt, dtab, lc, lap, pt_state, flows, readout, healthy, vx0,
-                              float(cmd[9]), dt):
-                break
+        ch = self.chassis
+        trace = self._trace_buffer
+        t0 = float(ch.data.time)
+        n, code, rack = _mujoco_steps(
+            tb, tt, dtab, dl, ch.tables, lc, lap, pt_state, flows, pedal_state, steer_state,
+            readout, *ch.loop_arguments(), pedal, driver, u, self.n_inner, dt, self._n_physics,
+            ch.health() is None, trace,
+        )
+        self._has_flows = True
+        ch.adopt(rack, code, t0, n * self._n_physics)
+        self._trace.extend(map(tuple, trace[:n].tolist()))
 
     def _read_chassis(self) -> None:
         """Fill the chassis readout row (``kernels.lap``) from the chassis state."""

@@ -13,7 +13,8 @@ An inner step of ``inner_dt`` (Part I §3, §4, Part II §3.5):
    heading error at the look-ahead point, curvature, the turn radius ahead, the distance
    Lrs to the roadside straight ahead) and the failure checks of Part II §3.5.
 
-:func:`point_steps` runs up to ``n`` inner steps with the point chassis in one call.
+:func:`point_steps` runs up to ``n`` inner steps with the point chassis in one call,
+:func:`mujoco_steps` with the MuJoCo chassis (its C ``mj_step`` called from compiled code).
 
 The lap's memory is a float64 row (:data:`LAP_STATE`, ``L_*`` indices); the chassis is
 read through a readout row of ``kernels.chassis.MUJOCO_STATE``'s layout (x, y, yaw, vx,
@@ -23,7 +24,7 @@ vy, yaw rate, speed, four wheel speeds, two steer angles), which both chassis fi
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING, NamedTuple
+from typing import TYPE_CHECKING, Any, NamedTuple
 
 import numpy as np
 
@@ -311,3 +312,51 @@ def observe(
     for j in range(out.shape[0]):
         x = raw[j] * scale[j]
         out[j] = -10.0 if x < -10.0 else (10.0 if x > 10.0 else x)
+
+
+@jit
+def mujoco_steps(
+    pt: PowertrainTables, tt: TrackTables, dtab: DriverTables, dl: DrivelineTables,
+    mt: kch.MujocoTables, lc: LapTables, L: np.ndarray, P: np.ndarray, flows: np.ndarray,
+    pedal_state: np.ndarray, steer_state: np.ndarray, R: np.ndarray, mj_step: Any,
+    model_address: int, data_address: int, qpos: np.ndarray, qvel: np.ndarray,
+    ctrl: np.ndarray, xfrc: np.ndarray, qfrc: np.ndarray, warnings: np.ndarray,
+    warnings0: np.ndarray, acc: np.ndarray, pedal_cmd: float, driver_pedal: bool,
+    split: float, n: int, dt: float, n_physics: int, healthy: bool, trace: np.ndarray,
+) -> tuple[int, int, float]:
+    """Run up to ``n`` inner steps of the lap with the MuJoCo chassis (its mjData arrays and
+    C ``mj_step``, :func:`hev_gym.kernels.chassis.mujoco_substeps`).
+
+    Returns (the inner steps taken, the chassis code of the last one: 0 sound, 1 not
+    finite, 2 a MuJoCo warning, 3 moved impossibly far (a MuJoCo reset), the rack applied
+    [m]); writes each step's position into ``trace`` (n, 2).
+    """
+    cmd = np.empty(N_COMMAND)
+    taken = 0
+    code = 0
+    rack = 0.0
+    dt_physics = mt.physics_dt_s
+    for i in range(n):
+        before_chassis(pt, dtab, dl, lc, L, P, flows, pedal_state, steer_state, R, pedal_cmd,
+                       driver_pedal, split, dt, cmd)
+        vx0 = R[R_VX]
+        if healthy:
+            lim = lc.rack_limit_m
+            rack = cmd[8]
+            rack = -lim if rack < -lim else (lim if rack > lim else rack)
+            sl, sr = kch.ackermann_angles_rad(rack, lc.steering_ratio_rad_per_m, lc.wheelbase_m,
+                                              lc.track_front_m)
+            ctrl[0] = sl
+            ctrl[1] = sr
+            code = kch.mujoco_substeps(mj_step, model_address, data_address, mt, qpos, qvel, xfrc,
+                                       qfrc, warnings, warnings0, cmd[0:4], cmd[4:8], n_physics,
+                                       acc, R[R_YAW], R)
+            if code == 0 and acc[kch.M_MOVED] > 200.0 * n_physics * dt_physics + 1.0:
+                code = 3
+            healthy = code == 0
+        trace[i, 0] = R[R_X]
+        trace[i, 1] = R[R_Y]
+        taken = i + 1
+        if after_chassis(pt, tt, dtab, lc, L, P, flows, R, healthy, vx0, cmd[9], dt):
+            break
+    return taken, code, rack
