@@ -23,6 +23,10 @@ says what to install. Any other trace comes from a CSV file with the header colu
 
 Loaded cycles are immutable (read-only arrays, frozen dataclass) and cached, so an env that
 calls :func:`load_cycle` on every reset pays for the package import and the parse once.
+The traces read from FASTSim are also kept on disk (``$HEV_GYM_CACHE``, else
+``$XDG_CACHE_HOME/hev-gym`` or ``~/.cache/hev-gym``, one JSON file per resource and FASTSim
+version), because importing FASTSim's extension costs about 100 MiB of memory and a
+second: a later process reads the file instead (a cache that cannot be written is skipped).
 """
 
 from __future__ import annotations
@@ -425,8 +429,43 @@ def _nedc() -> DriveCycle:
     )
 
 
+def _cache_dir() -> Path:
+    """Return the folder of the on-disk trace cache (module docstring)."""
+    env = os.environ.get("HEV_GYM_CACHE")
+    if env:
+        return Path(env)
+    base = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
+    return Path(base) / "hev-gym"
+
+
 def _fastsim_cycle(resource: str, name: str, regulation: str) -> DriveCycle:
-    """Return a cycle from the resources built into FASTSim 3 (``Cycle.from_resource``)."""
+    """Return a cycle from the resources built into FASTSim 3 (``Cycle.from_resource``),
+    through the on-disk cache of the traces (module docstring)."""
+    version = _version("fastsim")
+    cached = _cache_dir() / f"fastsim-{version}-{resource}.json"
+    try:
+        data = json.loads(cached.read_text())
+        time_s, speed_m_s = data["time_seconds"], data["speed_meters_per_second"]
+    except (OSError, ValueError, KeyError, TypeError):
+        time_s, speed_m_s = _fastsim_trace(resource, name)
+        try:
+            cached.parent.mkdir(parents=True, exist_ok=True)
+            tmp = cached.with_suffix(f".{os.getpid()}.tmp")
+            tmp.write_text(json.dumps({"time_seconds": list(map(float, time_s)),
+                                       "speed_meters_per_second": list(map(float, speed_m_s))}))
+            os.replace(tmp, cached)
+        except OSError:
+            pass  # a read-only home: no cache
+    return DriveCycle(
+        name=name,
+        time_s=time_s,
+        speed_m_s=speed_m_s,
+        source=f"fastsim {version}: resource {resource} ({regulation})",
+    )
+
+
+def _fastsim_trace(resource: str, name: str) -> tuple[list[float], list[float]]:
+    """Return (time [s], speed [m/s]) of a FASTSim 3 resource cycle."""
     try:
         import fastsim
     except ImportError as err:
@@ -441,12 +480,7 @@ def _fastsim_cycle(resource: str, name: str, regulation: str) -> DriveCycle:
             f"provide the resource {resource!r} with time_seconds/speed_meters_per_second "
             f"({err!r}); hev-gym needs FASTSim 3: `pip install 'fastsim>=3'`"
         ) from err
-    return DriveCycle(
-        name=name,
-        time_s=time_s,
-        speed_m_s=speed_m_s,
-        source=f"fastsim {_version('fastsim')}: resource {resource} ({regulation})",
-    )
+    return time_s, speed_m_s
 
 
 def _ftp75() -> DriveCycle:

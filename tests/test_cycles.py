@@ -156,10 +156,27 @@ def test_bad_source_type_raises(bad):
 
 
 @pytest.fixture
-def fresh_cache():
+def fresh_cache(monkeypatch, tmp_path):
+    """No cycle in memory and an empty on-disk trace cache."""
+    monkeypatch.setenv("HEV_GYM_CACHE", str(tmp_path / "cache"))
     cycles._builtin_cycle.cache_clear()
-    yield
+    yield tmp_path / "cache"
     cycles._builtin_cycle.cache_clear()
+
+
+def test_a_fastsim_trace_is_read_from_the_disk_cache_the_second_time(monkeypatch, fresh_cache):
+    first = load_cycle("UDDS")
+    files = list(fresh_cache.glob("fastsim-*-udds.csv.json"))
+    assert len(files) == 1
+    cycles._builtin_cycle.cache_clear()
+    monkeypatch.setitem(sys.modules, "fastsim", None)  # an import would now fail
+    second = load_cycle("UDDS")
+    assert np.array_equal(second.time_s, first.time_s)  # the same floats: bit identity is the point
+    assert np.array_equal(second.speed_m_s, first.speed_m_s)
+    files[0].write_text("{not json")  # a damaged cache file is rebuilt from the package
+    cycles._builtin_cycle.cache_clear()
+    monkeypatch.delitem(sys.modules, "fastsim")
+    assert np.array_equal(load_cycle("UDDS").speed_m_s, first.speed_m_s)
 
 
 @pytest.mark.parametrize(
