@@ -488,9 +488,10 @@ def test_out_of_range_action_is_clipped():
     assert np.array_equal(oa, ob) and ra == rb
 
 
-def test_missing_cycle_package_says_what_to_install(monkeypatch):
+def test_missing_cycle_package_says_what_to_install(monkeypatch, tmp_path):
     cycles._builtin_cycle.cache_clear()
     try:
+        monkeypatch.setenv("HEV_GYM_CACHE", str(tmp_path))  # no trace on disk either
         monkeypatch.setitem(sys.modules, "fastsim", None)
         with pytest.raises(MissingCycleDependencyError, match="pip install fastsim"):
             HEVCycleEnv(cycle="UDDS")
