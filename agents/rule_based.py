@@ -8,7 +8,8 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from agents.ecms import split_inputs
-from hev_gym.powertrain import CLUTCH_EFFICIENCY, path_limits
+from hev_gym.kernels.tables import powertrain_tables
+from hev_gym.powertrain import path_limits
 
 if TYPE_CHECKING:
     from hev_gym.components.ice import Engine
@@ -62,9 +63,8 @@ class RuleBasedPolicy:
             return 1.0
         if not bool(available):
             return 1.0
-        d = v.design
         eta_gb = float(v.gearbox.efficiency(w_t, 1.0))
-        gain = d.differential.efficiency * d.differential.ratio * CLUTCH_EFFICIENCY**2 * eta_gb * float(ig)
+        gain = powertrain_tables(v).thermal_gain * eta_gb * float(ig)  # (7) at the wheels
         ct_best = gain * float(np.interp(float(w_t), self._line_w, self._line_t))
         return float(np.clip(1.0 - ct_best / cw, -1.0, 1.0))  # (23): Ct = (1 − u)·Cw
 

@@ -82,7 +82,7 @@ from hev_gym.checks import require_range
 from hev_gym.constants import GRAVITY_M_S2
 from hev_gym.kernels import powertrain as pk
 from hev_gym.kernels.tables import powertrain_tables
-from hev_gym.powertrain import CLUTCH_EFFICIENCY, FlowRow, Powertrain, path_limits
+from hev_gym.powertrain import FlowRow, Powertrain, path_limits
 from hev_gym.vehicle import Vehicle, VehicleDesign, load_vehicle
 
 KMH = 1.0 / 3.6
@@ -734,10 +734,8 @@ def gradeability(
     c_ice_max = float(eng["max_torque_Nm"])
     w_peak = float(eng["max_torque_rpm"]) * 2.0 * math.pi / 60.0
     eta_gb = float(v_obj.gearbox.efficiency(w_peak, 1.0))
-    eta_diff = float(d.differential.efficiency)
-    thermal_Nm = (
-        eta_diff * car.diff_ratio * CLUTCH_EFFICIENCY**2 * eta_gb * car.ratios[0] * c_ice_max
-    )
+    # (7) in first gear at the peak torque: ηdiff·idiff·ηclutch² (the tables' gain)·ηgb·ig,1
+    thermal_Nm = powertrain_tables(v_obj).thermal_gain * eta_gb * car.ratios[0] * c_ice_max
     start_force = (float(ce0) + thermal_Nm) / car.radius_m  # (106)
     phi = car.rolling_resistance
     # (105) F = m·g·(sin α + ϕ·cos α), exactly: √(1+ϕ²)·sin(α + atan ϕ) = F/(m·g)
