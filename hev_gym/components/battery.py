@@ -29,6 +29,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from hev_gym.checks import require_range
+from hev_gym.kernels.powertrain import combined_model_ocv_many
 
 _SOC_MODEL_EPS = 0.01
 """The combined model (64) is evaluated on SOC clipped to [0.01, 0.99].
@@ -111,15 +112,13 @@ class CellParameters:
 
         SOC is clipped to ``[0.01, 0.99]`` (see ``_SOC_MODEL_EPS``).
         """
-        s = np.clip(np.asarray(soc, dtype=float), _SOC_MODEL_EPS, 1.0 - _SOC_MODEL_EPS)
-        # (64) combined model at zero current (Shepherd, universal and Nernst terms)
-        return (
-            self.open_circuit_voltage_V
-            - self.k0_V / s
-            - self.k1_V * s
-            + self.k2_V * np.log(s)
-            + self.k3_V * np.log1p(-s)
-        )
+        s = np.asarray(soc, dtype=float)
+        flat = np.ascontiguousarray(s.reshape(-1))
+        out = np.empty(flat.size)
+        combined_model_ocv_many(float(self.open_circuit_voltage_V), float(self.k0_V),
+                                float(self.k1_V), float(self.k2_V), float(self.k3_V),
+                                _SOC_MODEL_EPS, flat, out)
+        return out.reshape(s.shape)[()]
 
 
 @dataclass(frozen=True)

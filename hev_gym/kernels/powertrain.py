@@ -267,19 +267,28 @@ def motor_temperatures_C(
 
 
 @jit
-def cell_ocv_V(tb: PowertrainTables, soc: float) -> float:
-    """Return the cell open-circuit voltage Uc(SOC, 0) [V] of the combined model (64),
-    SOC clipped to the model's validity [ε, 1 − ε]."""
-    eps = tb.battery_soc_model_eps
+def combined_model_ocv_V(u0_V: float, k0_V: float, k1_V: float, k2_V: float, k3_V: float,
+                         eps: float, soc: float) -> float:
+    """Return Uc(SOC, Ic = 0) [V] of the combined model (64) (Shepherd, universal and Nernst
+    terms, in the source form: see ``components.battery``), SOC clipped to [ε, 1 − ε]."""
     s = eps if soc < eps else soc
     s = 1.0 - eps if s > 1.0 - eps else s
-    return (
-        tb.cell_u0_V
-        - tb.cell_k0_V / s
-        - tb.cell_k1_V * s
-        + tb.cell_k2_V * math.log(s)
-        + tb.cell_k3_V * math.log1p(-s)
-    )
+    return u0_V - k0_V / s - k1_V * s + k2_V * math.log(s) + k3_V * math.log1p(-s)
+
+
+@jit
+def combined_model_ocv_many(u0_V: float, k0_V: float, k1_V: float, k2_V: float, k3_V: float,
+                            eps: float, soc: np.ndarray, out: np.ndarray) -> None:
+    """Write :func:`combined_model_ocv_V` of every SOC (1-D) into ``out``."""
+    for n in range(soc.shape[0]):
+        out[n] = combined_model_ocv_V(u0_V, k0_V, k1_V, k2_V, k3_V, eps, soc[n])
+
+
+@jit
+def cell_ocv_V(tb: PowertrainTables, soc: float) -> float:
+    """Return the cell open-circuit voltage Uc(SOC, 0) [V] of the combined model (64)."""
+    return combined_model_ocv_V(tb.cell_u0_V, tb.cell_k0_V, tb.cell_k1_V, tb.cell_k2_V,
+                                tb.cell_k3_V, tb.battery_soc_model_eps, soc)
 
 
 @jit
