@@ -355,14 +355,17 @@ class HEVLapEnv(gym.Env):
 
         if split_cmd is None:  # driver mode: A-ECMS splits, once per decision step
             split_cmd = self.aecms_split(max(pedal_cmd, 0.0))
-        t0 = self.t_s
-        e0 = self._energy_J()
+        lap, pt = self._lap, self.powertrain.state.values
+        t0 = float(lap[kl.L_T])
+        e0 = float(pt[P_E_FUEL] + pt[P_E_EC])
         terms: dict[str, float] = {}
         self._inner_steps(pedal_cmd, split_cmd)
-        dt = self.t_s - t0
-        e1 = self._energy_J()
-        terminated = bool(self.failure) or self._laps_done()
-        truncated = (not terminated) and self.t_s >= self.max_time_s - 1e-9
+        t1 = float(lap[kl.L_T])
+        dt = t1 - t0
+        e1 = float(pt[P_E_FUEL] + pt[P_E_EC])
+        failed = lap[kl.L_FAILURE] > 0.0
+        terminated = bool(failed or lap[kl.L_S] >= self.total_distance_m)
+        truncated = (not terminated) and t1 >= self.max_time_s - 1e-9
         if self.objective == "thesis":
             terms["time"] = -dt
             terms["energy"] = -self.alpha * FO_SCALE_S_PER_SQRT_J * (
@@ -370,25 +373,25 @@ class HEVLapEnv(gym.Env):
             )
             self.fo += -(terms["time"] + terms["energy"])
             # a lap cut by the time limit has not finished either: it scores like a failure
-            if self.failure or truncated:
+            if failed or truncated:
                 fo_fail = failure_objective(
                     self.distance_m, self.total_distance_m, self.max_time_s, self.alpha, self.energy_cap_J
                 )
                 terms["failure"] = -(fo_fail - self.fo)
                 self.fo = fo_fail
         else:
-            fl = self.powertrain.state.energy_J
-            fuel_g = (fl["fuel"] - self._cs_prev[0]) / GASOLINE_LHV_J_KG * 1000.0
-            elec_g = CHARGE_SUSTAINING_S * (fl["electrochemical"] - self._cs_prev[1]) / GASOLINE_LHV_J_KG * 1000.0
-            self._cs_prev = (fl["fuel"], fl["electrochemical"])
+            fuel_J, ec_J = float(pt[P_E_FUEL]), float(pt[P_E_EC])
+            fuel_g = (fuel_J - self._cs_prev[0]) / GASOLINE_LHV_J_KG * 1000.0
+            elec_g = CHARGE_SUSTAINING_S * (ec_J - self._cs_prev[1]) / GASOLINE_LHV_J_KG * 1000.0
+            self._cs_prev = (fuel_J, ec_J)
             terms["fuel"] = -fuel_g
             terms["electric_equivalent"] = -elec_g
             if terminated or truncated:
-                dsoc = self.powertrain.state.soc - self.soc_init
+                dsoc = float(pt[P_SOC]) - self.soc_init
                 terms["soc_terminal"] = -10.0 * abs(dsoc) * self.design.battery.energy_J / GASOLINE_LHV_J_KG * 1000.0
-                if self.failure or truncated:
+                if failed or truncated:
                     terms["failure"] = -1000.0 * (1.0 - self.distance_m / self.total_distance_m)
-            self.fo = lap_objective(self.t_s, e1, self.alpha)
+            self.fo = lap_objective(t1, e1, self.alpha)
         reward = float(sum(terms.values()))
         self.done = terminated or truncated
         info = self._info(terms)
@@ -506,10 +509,6 @@ class HEVLapEnv(gym.Env):
 
     def _laps_done(self) -> bool:
         return self.s_m >= self.total_distance_m
-
-    def _energy_J(self) -> float:
-        e = self.powertrain.state.energy_J
-        return e["fuel"] + e["electrochemical"]
 
     def _obs(self) -> np.ndarray:
         out = np.empty(len(OBS_NAMES), dtype=np.float32)
