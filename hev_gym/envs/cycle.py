@@ -395,8 +395,7 @@ class CycleBatch:
         out = np.empty((self.n, len(names)))
         total_m, worst = self._failure_scale(float(alpha))
         _reward_rows(
-            self.cycle_tables, self.S, self.E, thesis, float(alpha),
-            np.ascontiguousarray(np.broadcast_to(np.asarray(terminated, dtype=bool), (self.n,))),
+            self.cycle_tables, self.S, self.E, thesis, float(alpha), _flags(terminated, self.n),
             self.dt_s, self.soc_init, float(self.pack_energy_J), float(worst), float(total_m),
             TRACKING_WEIGHT_S_S_M2 if thesis else TRACKING_WEIGHT_G_S_M2,
             CHARGE_SUSTAINING_S, SOC_TERMINAL_WEIGHT, GASOLINE_LHV_J_KG, out,
@@ -684,7 +683,8 @@ class HEVCycleEnv(gym.Env):
         )
         b = self.batch
         b.step(pedal, split)
-        terminated = bool(b.finished[0] or b.state["failed"][0])
+        row = b.S[0]
+        terminated = bool(row[kc.S_T] >= b.duration_s - 1e-9 or row[kc.S_FAILED] != 0.0)
         names, m = b.reward_matrix(self.objective, self.alpha, np.array([terminated]))
         terms = dict(zip(names, m[0].tolist(), strict=True))
         reward = float(sum(terms.values()))
@@ -835,6 +835,16 @@ def split_action(control: str, a: np.ndarray) -> tuple[np.ndarray | None, np.nda
     return a[:, 0].copy(), a[:, 1].copy()
 
 
+def _flags(value: ArrayLike, n: int) -> np.ndarray:
+    """Return per-car flags as a contiguous bool array of shape (n,)."""
+    if isinstance(value, np.ndarray) and value.dtype == np.bool_ and value.shape == (n,):
+        return np.ascontiguousarray(value)
+    return np.ascontiguousarray(np.broadcast_to(np.asarray(value, dtype=bool), (n,)))
+
+
 def _command(value: ArrayLike, n: int) -> np.ndarray:
     """Return a per-car command as a contiguous float64 array of shape (n,)."""
+    if (isinstance(value, np.ndarray) and value.dtype == np.float64 and value.shape == (n,)
+            and value.flags.c_contiguous):
+        return value
     return np.ascontiguousarray(np.broadcast_to(np.asarray(value, dtype=np.float64), (n,)))
