@@ -397,17 +397,19 @@ class Powertrain:
 
     def aecms(self, wheel_speed_rad_s: float, throttle_pedal: float, dt_s: float) -> float:
         """Return the A-ECMS split u* for this step and adapt s every Δt by (24)."""
-        st = self.state
+        v = self.state.values
         tb = self.tables
-        st.since_adapt_s += dt_s
-        if st.since_adapt_s >= tb.psd_adapt_period_s - 1e-12:
-            st.since_adapt_s = 0.0
-            new_s = pk.adapt_equivalence_factor(tb, st.s_prev, st.s_prev2, st.soc)
-            st.s_prev2, st.s_prev = st.s_prev, new_s
-            st.s = new_s
-        return float(_aecms_split(tb, int(st.gear), float(wheel_speed_rad_s),
-                                    float(throttle_pedal), float(st.soc), float(st.s),
-                                    float(dt_s), self._costs))
+        v[pk.P_SINCE_ADAPT] += dt_s
+        if v[pk.P_SINCE_ADAPT] >= tb.psd_adapt_period_s - 1e-12:
+            v[pk.P_SINCE_ADAPT] = 0.0
+            new_s = pk.adapt_equivalence_factor(tb, float(v[pk.P_S_PREV]), float(v[pk.P_S_PREV2]),
+                                                float(v[pk.P_SOC]))
+            v[pk.P_S_PREV2] = v[pk.P_S_PREV]
+            v[pk.P_S_PREV] = new_s
+            v[pk.P_S] = new_s
+        return float(_aecms_split(tb, int(v[pk.P_GEAR]), float(wheel_speed_rad_s),
+                                  float(throttle_pedal), float(v[pk.P_SOC]), float(v[pk.P_S]),
+                                  float(dt_s), self._costs))
 
     def solve(self, gear: int, wheel_speed_rad_s: float, throttle_pedal: float,
               brake_pedal: float, split: float, dt_s: float) -> FlowRow:

@@ -497,9 +497,9 @@ class HEVLapEnv(gym.Env):
         The throttle is the given one, or the driver's last. The equivalence factor s is
         the powertrain's, adapted every Δt by (24).
         """
-        k = self.record.throttle if throttle_pedal is None else float(throttle_pedal)
-        rear = self._readout[kl.R_W_RL:kl.R_W_RR + 1]
-        w_wheel = float(max(0.5 * (rear[0] + rear[1]), 0.0))
+        k = float(self._lap[kl.L_THROTTLE]) if throttle_pedal is None else float(throttle_pedal)
+        r = self._readout
+        w_wheel = max(0.5 * (float(r[kl.R_W_RL]) + float(r[kl.R_W_RR])), 0.0)
         return self.powertrain.aecms(w_wheel, k, self.decision_dt)
 
     @property
