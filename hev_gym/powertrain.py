@@ -25,6 +25,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from hev_gym.kernels import powertrain as pk
+from hev_gym.kernels.driveline import broadcast_flat
 from hev_gym.kernels.jit import FixedTypes
 from hev_gym.kernels.tables import CLUTCH_EFFICIENCY, powertrain_tables
 from hev_gym.vehicle import Vehicle
@@ -111,9 +112,7 @@ class Flows:
 
 def _flat_inputs(names: tuple[str, ...], values: tuple) -> tuple[tuple[int, ...], list[np.ndarray]]:
     """Return (the broadcast shape, contiguous 1-D float64 copies) of the inputs, checked."""
-    arrays = np.broadcast_arrays(*(np.asarray(v, dtype=np.float64) for v in values))
-    shape = arrays[0].shape
-    flat = [np.ascontiguousarray(a.reshape(-1)) for a in arrays]
+    shape, flat = broadcast_flat(*values)
     for name, a in zip(names, flat, strict=True):
         if not np.all(np.isfinite(a)):
             bad = a[~np.isfinite(a)][0]
@@ -158,7 +157,6 @@ def solve(
     split: ArrayLike,
     soc: ArrayLike,
     dt_s: float,
-    limits: tuple[np.ndarray, ...] | None = None,
 ) -> Flows:
     """Return the :class:`Flows` of one step; pure and vectorised over its arguments.
 
@@ -171,12 +169,10 @@ def solve(
         split: u ∈ [-1, 1] of (23).
         soc: battery state of charge.
         dt_s: step length (for the SOC-window current limits) > 0.
-        limits: accepted for compatibility; the kernel computes the path limits itself.
 
     Raises:
         ValueError: a non-finite input, a fractional gear or ``dt_s <= 0``.
     """
-    del limits
     _check_dt(dt_s)
     names = ("gear", "wheel_speed_rad_s", "throttle_pedal", "brake_pedal", "split", "soc")
     shape, (g, w, k, kb, u, soc_) = _flat_inputs(

@@ -53,7 +53,6 @@ def test_peak_rss_is_a_plausible_size_in_MiB():
     assert 10.0 < bench.peak_rss_MiB() < 1e6
 
 
-@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="VmHWM is Linux's")
 def test_a_subprocess_reports_its_own_peak_not_its_parents():
     import subprocess
 
@@ -127,6 +126,7 @@ def test_bench_names_each_benchmark_on_stderr_and_keeps_json_on_stdout(monkeypat
     out, err = capsys.readouterr()
     r = json.loads(out)
     assert set(SPEC_KEYS) <= set(r)
+    # the stubs' numbers must come through untouched: exact equality is the point
     assert r["dp_wltc_wall_s"] == 1.5 and r["dp_wltc_fine_wall_s"] == 4.0
     assert r["dp_wltc_fine_peak_MiB"] == 400.0 and r["vector_peak_MiB"] == 250.0
     assert r["dp_wltc_fine_baseline_MiB"] == 210.0 and r["vector_baseline_MiB"] == 200.0

@@ -699,13 +699,9 @@ class HEVCycleEnv(gym.Env):
         ``human`` mode (returns None); None without a render mode."""
         if self.render_mode is None:
             return None
-        from hev_gym.envs.render import cycle_frame, show_human
+        from hev_gym.envs.render import cycle_frame, present
 
-        frame = cycle_frame(self.batch, 0)
-        if self.render_mode == "human":
-            show_human(self, frame)
-            return None
-        return frame
+        return present(self, cycle_frame(self.batch, 0))
 
     def close(self) -> None:
         """Close the window if one is open."""

@@ -578,15 +578,9 @@ class HEVLapEnv(gym.Env):
     def render(self) -> np.ndarray | None:
         if self.render_mode is None:
             return None
-        from hev_gym.envs.render import render_frame
+        from hev_gym.envs.render import present, render_frame
 
-        frame = render_frame(self)
-        if self.render_mode == "human":
-            from hev_gym.envs.render import show_human
-
-            show_human(self, frame)
-            return None
-        return frame
+        return present(self, render_frame(self))
 
     def close(self) -> None:
         from hev_gym.envs.render import close_renderers

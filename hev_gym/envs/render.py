@@ -138,6 +138,14 @@ def _show_window(env: Any, frame: np.ndarray) -> None:
         warn_headless(f"the window did not open ({e})")
 
 
+def present(env: Any, frame: np.ndarray) -> np.ndarray | None:
+    """Return ``frame`` in ``rgb_array`` mode; show it in ``human`` mode (and return None)."""
+    if env.render_mode == "human":
+        show_human(env, frame)
+        return None
+    return frame
+
+
 def render_frame(env: HEVLapEnv) -> np.ndarray:
     """Return an (H, W, 3) uint8 frame of the env's current state."""
     if env.chassis_kind == "mujoco" and getattr(env, "_gl_failed", False) is False:

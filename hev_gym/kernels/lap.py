@@ -243,6 +243,17 @@ def after_chassis(
 
 
 @jit
+def steer(lc: LapTables, rack_demand_m: float) -> tuple[float, float, float]:
+    """Return (the rack travel the chassis gets, clipped to its limit [m], the left and right
+    road-wheel angles [rad] of its Ackermann geometry)."""
+    lim = lc.rack_limit_m
+    rack = -lim if rack_demand_m < -lim else (lim if rack_demand_m > lim else rack_demand_m)
+    sl, sr = kch.ackermann_angles_rad(rack, lc.steering_ratio_rad_per_m, lc.wheelbase_m,
+                                      lc.track_front_m)
+    return rack, sl, sr
+
+
+@jit
 def point_steps(
     pt: PowertrainTables, tt: TrackTables, dtab: DriverTables, dl: DrivelineTables,
     cht: PointTables, lc: LapTables, L: np.ndarray, P: np.ndarray, flows: np.ndarray,
@@ -263,11 +274,7 @@ def point_steps(
                        driver_pedal, split, dt, cmd)
         vx0 = R[R_VX]
         if healthy:
-            lim = lc.rack_limit_m
-            rack = cmd[8]
-            rack = -lim if rack < -lim else (lim if rack > lim else rack)
-            sl, sr = kch.ackermann_angles_rad(rack, lc.steering_ratio_rad_per_m, lc.wheelbase_m,
-                                          lc.track_front_m)
+            rack, sl, sr = steer(lc, cmd[8])
             healthy = kch.point_step(cht, C, cmd[0:4], cmd[4:8], sl, sr, mass_kg, n_physics)
             point_readout(cht, C, sl, sr, R)
         trace[i, 0] = R[R_X]
@@ -341,11 +348,7 @@ def mujoco_steps(
                        driver_pedal, split, dt, cmd)
         vx0 = R[R_VX]
         if healthy:
-            lim = lc.rack_limit_m
-            rack = cmd[8]
-            rack = -lim if rack < -lim else (lim if rack > lim else rack)
-            sl, sr = kch.ackermann_angles_rad(rack, lc.steering_ratio_rad_per_m, lc.wheelbase_m,
-                                              lc.track_front_m)
+            rack, sl, sr = steer(lc, cmd[8])
             ctrl[0] = sl
             ctrl[1] = sr
             code = kch.mujoco_substeps(mj_step, model_address, data_address, mt, qpos, qvel, xfrc,

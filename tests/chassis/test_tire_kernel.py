@@ -125,7 +125,7 @@ def test_uncapped_forces_within_the_documented_excess():
         scale = 1.0 + abs(capped[0]) + abs(capped[1])
         assert abs(free[0] - capped[0]) <= 2e-4 * scale
         assert abs(free[1] - capped[1]) <= 2e-4 * scale
-        assert free[2] == 0.0
+        assert free[2] == 0.0  # exactly: without the aligning-torque request nothing computes Mz
 
 
 def test_dfx_dkappa_matches_finite_difference():
