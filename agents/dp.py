@@ -54,7 +54,7 @@ from hev_gym.envs.cycle import CycleBatch, HEVCycleEnv
 from hev_gym.kernels import dp as kdp
 from hev_gym.kernels.cycle import LOG_FIELDS
 from hev_gym.kernels.tables import powertrain_tables
-from hev_gym.powertrain import solve
+from hev_gym.powertrain import path_limits, solve
 
 INFEASIBLE_COST_KG = 1.0e3
 """The finite "infinite" cost [kg of fuel]: 1000× the fuel of any standard cycle (≈ 1 kg
@@ -293,6 +293,9 @@ class DPResult:
     """The exogenous inputs the optimum was found on."""
     transitions: Transitions | None = field(default=None, repr=False)
     env: Any = field(default=None, repr=False)
+    cost_to_go_table: np.ndarray | None = field(default=None, repr=False)
+    """The cost-to-go [kg] of every stage on :attr:`soc_grid`, shape (n_steps + 1, n_grid):
+    what a closed-loop replay (:class:`DPPolicy`) decides on."""
 
     def fuel_at(self, soc_final: float) -> float:
         """Return the least fuel [kg] on the same speed profile that ends at ``soc_final``.
@@ -544,7 +547,7 @@ ZOOM_MARGIN = 0.005
 
 def _solve_zoomed(
     env, trace, grid, splits, nodes, soc_final: float, zoom: bool,
-    tr: Transitions | None = None, bar: DPProgress | None = None,
+    tr: Transitions | None = None, bar: DPProgress | None = None, terminal_price: Any = None,
 ) -> DPResult:
     """Return the DP optimum on ``grid``, then (``zoom``) on a grid of as many points
     fitted to that optimum's SOC range: the same transitions, a finer spacing.
@@ -555,7 +558,7 @@ def _solve_zoomed(
     second pass brings 401 points to the 1601-point accuracy for one more backward pass.
     The zoom is kept only when its optimum stays off the zoomed window's edges.
     """
-    result = _solve_on_trace(env, trace, grid, splits, nodes, soc_final, tr, bar)
+    result = _solve_on_trace(env, trace, grid, splits, nodes, soc_final, tr, bar, terminal_price)
     if not zoom:
         return result
     if not result.feasible:
@@ -572,7 +575,8 @@ def _solve_zoomed(
             bar.advance(trace.n_steps)  # the zoomed pass is skipped
         return result
     fine = soc_grid_for(env.soc_init, grid.size, (lo, hi), battery, anchor=soc_final)
-    zoomed = _solve_on_trace(env, trace, fine, splits, nodes, soc_final, result.transitions, bar)
+    zoomed = _solve_on_trace(env, trace, fine, splits, nodes, soc_final, result.transitions, bar,
+                             terminal_price)
     if zoomed.touches_window or not zoomed.feasible or zoomed.fuel_kg > result.fuel_kg:
         return result
     zoomed.timings_s["transitions"] = result.timings_s["transitions"]
@@ -584,11 +588,12 @@ def _solve_zoomed(
 
 def _solve_on_trace(
     env, trace: ExogenousTrace, grid, splits, nodes, soc_final: float,
-    tr: Transitions | None = None, bar: DPProgress | None = None,
+    tr: Transitions | None = None, bar: DPProgress | None = None, terminal_price: Any = None,
 ) -> DPResult:
     """Return the DP optimum on one set of exogenous inputs (backward + forward pass) that
     ends at ``soc_final`` (``tr``: the stage transitions at ``nodes``, if already known;
-    ``bar``: where to report the stages)."""
+    ``bar``: where to report the stages; ``terminal_price``: a function of the SOC grid
+    giving the terminal cost [kg] instead of the constraint SOC_end = ``soc_final``)."""
     vehicle = env.vehicle
     soc0 = env.soc_init
     t0 = time.perf_counter()
@@ -601,8 +606,10 @@ def _solve_on_trace(
         bar.phase(f"backward pass on {grid.size} SOC points")
     n, big = trace.n_steps, INFEASIBLE_COST_KG
     lo, step = grid[0], grid[1] - grid[0]
-    # terminal constraint SOC_end = soc_final as an exact L1 penalty
-    terminal = np.minimum(TERMINAL_PENALTY_KG_PER_SOC * np.abs(grid - soc_final), big)
+    if terminal_price is None:  # terminal constraint SOC_end = soc_final as an exact L1 penalty
+        terminal = np.minimum(TERMINAL_PENALTY_KG_PER_SOC * np.abs(grid - soc_final), big)
+    else:
+        terminal = np.minimum(np.asarray(terminal_price(grid), dtype=float), big)
     cost_to_go = kdp.backward_pass(nodes, grid, tr.fuel_kg, tr.dsoc, tr.infeasible, terminal, big)
     if bar is not None:
         bar.advance(n)
@@ -646,7 +653,114 @@ def _solve_on_trace(
         trace=trace,
         transitions=tr,
         env=env,
+        cost_to_go_table=cost_to_go,
     )
+
+
+LAP_STAGE_S = 1.0
+"""DP stage on a lap task [s]: ten decision steps. A stage moves the SOC by ~1e-4 on the
+stint, a few grid spacings of the default 1601-point grid."""
+
+
+LAP_FLOOR_MARGIN = 5e-3
+"""The DP's grid stops this far [-] above the task's SOC floor: the replay on the env (whose
+speed trace moves slightly with the split) must not touch the floor."""
+
+
+def record_lap_exogenous(env_kwargs: dict[str, Any], stage_s: float = LAP_STAGE_S) -> ExogenousTrace:
+    """Return the per-inner-step powertrain inputs of one episode of HEVLap-v0.
+
+    For split control the driver's pedals, the gear and the speed trace do not depend on
+    the split (Fig. 18 delivers Ce + Ct = Cw for every split the paths can carry), so one
+    rollout records what every split schedule meets. It splits u = −1, the most charging
+    split, so that it finishes the episode wherever any split can (a split that drains the
+    pack may end it early at the SOC floor): gear, the driven
+    wheels' speed the powertrain reads, the throttle and the brake pedal, per inner step,
+    grouped into stages of ``stage_s``. The throttle k is stored as the demand
+    k·(Ce,Max + Ct,Max) at the recorded SOC, which the transitions turn back into k.
+    """
+    from hev_gym.envs.lap import HEVLapEnv
+
+    kw = dict(env_kwargs)
+    inner = float(kw.get("inner_dt", 0.02))
+    kw.update(control="split", decision_dt=inner, render_mode=None)
+    t0 = time.perf_counter()
+    env = HEVLapEnv(**kw)
+    env.reset(seed=0)
+    rows = []
+    u = np.full(1, -1.0, dtype=np.float32)
+    while True:
+        w = env.wheel_speed_rad_s()
+        _, _, terminated, truncated, info = env.step(u)
+        rows.append((info["gear"], w, info["throttle_pedal"], info["brake_pedal"], info["soc"]))
+        if terminated or truncated:
+            break
+    wall = time.perf_counter() - t0
+    n_inner = int(round(stage_s / inner))
+    if n_inner < 1 or abs(n_inner * inner - stage_s) > 1e-9:
+        raise ValueError(f"stage_s={stage_s!r} must be a multiple of inner_dt={inner}")
+    a = np.asarray(rows, dtype=float)
+    n_steps = a.shape[0] // n_inner
+    a = a[: n_steps * n_inner]
+    gear = a[:, 0].astype(np.int64)
+    w, k, kb, soc = a[:, 1], a[:, 2], a[:, 3], a[:, 4]
+    ct_max, ce_max = (path_limits(env.vehicle, gear, w, soc, inner))[:2]
+    demand = np.where(kb > 0.0, 0.0, k * (ct_max + ce_max))
+    shape = (n_steps, n_inner)
+    return ExogenousTrace(
+        gear=gear.reshape(shape), wheel_speed_rad_s=w.reshape(shape),
+        demand_Nm=demand.reshape(shape), coupling_Nm=np.zeros(shape),
+        brake_pedal=kb.reshape(shape), soc=soc.reshape(shape), inner_dt_s=inner,
+        reference_fuel_kg=float(info["fuel_g"]) / 1000.0, wall_s=wall,
+    )
+
+
+def solve_lap_dp(
+    env_or_kwargs: Any, soc_points: int = 1601, split_points: int = 41,
+    stage_s: float = LAP_STAGE_S, transition_nodes: int | None = 2, zoom: bool = True,
+) -> DPResult:
+    """Return the DP optimum of an HEVLap-v0 task (split control) on its own cost.
+
+    Per objective, with Ee booked as the SOC change times the pack's energy E_pack:
+
+    * ``endurance``: fuel + s·Ee/LHV (s = ``CHARGE_SUSTAINING_S``), the SOC floor as the
+      grid's lower edge (:data:`LAP_FLOOR_MARGIN` above it; below it is infeasible);
+    * ``thesis``: the laps' time is the driver's, so the least FO (120) is the least
+      E = Et + Ee: fuel + Ee/LHV;
+    * ``charge_sustaining``: fuel + s·Ee/LHV + the terminal 10·|ΔSOC|·E_pack/LHV.
+
+    The terminal cost prices SOC_end accordingly. The schedule holds one split per
+    ``stage_s``; :class:`DPPolicy` replays it (closed loop) to score it on the env.
+    """
+    from hev_gym.constants import GASOLINE_LHV_J_KG
+    from hev_gym.envs.lap import CHARGE_SUSTAINING_S, HEVLapEnv
+
+    inner = getattr(env_or_kwargs, "unwrapped", env_or_kwargs)
+    kw = dict(inner._init_kwargs) if isinstance(inner, HEVLapEnv) else dict(env_or_kwargs)
+    kw["render_mode"] = None
+    env = HEVLapEnv(**kw)
+    trace = record_lap_exogenous(kw, stage_s)
+    battery = env.vehicle.battery
+    soc0 = env.soc_init
+    floor = env.soc_floor + LAP_FLOOR_MARGIN if env.soc_floor > 0.0 else soc0 - DEFAULT_HALF_WINDOW
+    lo = max(floor, battery.soc_min)
+    hi = min(soc0 + DEFAULT_HALF_WINDOW, battery.soc_max)
+    grid = soc_grid_for(soc0, int(soc_points), (lo, hi), battery)
+    splits = np.linspace(-1.0, 1.0, int(split_points))
+    nodes = grid if transition_nodes is None else np.linspace(grid[0], grid[-1], int(transition_nodes))
+    per_soc = env.design.battery.energy_J / GASOLINE_LHV_J_KG  # kg of fuel energy per unit SOC
+    price = (1.0 if env.objective == "thesis" else CHARGE_SUSTAINING_S) * per_soc
+    sustain = 10.0 * per_soc if env.objective == "charge_sustaining" else 0.0
+
+    def terminal(g: np.ndarray) -> np.ndarray:
+        return price * (soc0 - g) + sustain * np.abs(g - soc0)
+
+    t0 = time.perf_counter()
+    result = _solve_zoomed(env, trace, grid, splits, nodes, soc0, zoom, terminal_price=terminal)
+    result.dt_s = float(stage_s)
+    result.timings_s["reference"] = trace.wall_s
+    result.wall_s = time.perf_counter() - t0
+    return result
 
 
 class DPPolicy:
@@ -655,11 +769,14 @@ class DPPolicy:
     In HEVCycle-v0 (``control="split"``, same step as the schedule) or in HEVLap-v0
     (``control="split"``; a schedule solved on the speed trace of a lap, whose entries each
     cover ``result.dt_s`` of the lap's clock). The step index is read from the env's clock,
-    so the policy needs no state and restarts with every ``reset``. Past the schedule's end
-    it holds the last split.
+    so the policy restarts with every ``reset``. Past the schedule's end it holds the last
+    split. ``closed_loop`` (default on a lap): each stage's split is re-optimised at the
+    env's actual SOC on the stored cost-to-go, so the small differences between the
+    recorded trace and the env (the split moves the speed trace slightly) do not accumulate
+    over a stint.
     """
 
-    def __init__(self, env: Any, result: DPResult) -> None:
+    def __init__(self, env: Any, result: DPResult, closed_loop: bool | None = None) -> None:
         self.env = env.unwrapped
         if getattr(self.env, "control", None) != "split":
             raise ValueError("DPPolicy replays splits: it needs an env with control='split'")
@@ -669,6 +786,26 @@ class DPPolicy:
                 f"the schedule has steps of {result.dt_s} s, the env {self.env.decision_dt} s"
             )
         self.result = result
+        self.closed_loop = (not self._cycle) if closed_loop is None else bool(closed_loop)
+        if self.closed_loop and (result.cost_to_go_table is None or result.transitions is None):
+            raise ValueError("a closed-loop replay needs the result's cost-to-go and transitions")
+        self._decided: tuple[int, float] | None = None
+
+    def _closed_loop_split(self, i: int) -> float:
+        """Return the split of stage ``i`` re-optimised at the env's actual SOC on the stored
+        cost-to-go (what the forward pass does on the model), once per stage."""
+        if self._decided is not None and self._decided[0] == i:
+            return self._decided[1]
+        r, tr = self.result, self.result.transitions
+        soc = float(self.env.powertrain.state.soc)
+        index = np.empty(1, dtype=np.int64)
+        traj = np.empty(2)
+        kdp.forward_pass(tr.soc_nodes, r.soc_grid, tr.fuel_kg[i:i + 1], tr.dsoc[i:i + 1],
+                         tr.infeasible[i:i + 1], r.cost_to_go_table[i:i + 2], soc,
+                         INFEASIBLE_COST_KG, index, traj)
+        u = float(r.split_grid[index[0]])
+        self._decided = (i, u)
+        return u
 
     def predict(
         self,
@@ -685,4 +822,6 @@ class DPPolicy:
         else:
             i = int(np.floor(float(getattr(self.env, "t_s", 0.0)) / self.result.dt_s + 1e-9))
         i = min(max(i, 0), n - 1)
+        if self.closed_loop:
+            return np.array([self._closed_loop_split(i)], dtype=np.float32), state
         return np.array([self.result.split_schedule[i]], dtype=np.float32), state

@@ -74,6 +74,7 @@ def tune_ecms(
     tol: float = 0.01,
     max_iter: int = 30,
     strict: bool = True,
+    soc_change: float = 0.0,
 ) -> tuple[float, float]:
     """Return (s, ΔSOC): the ECMS equivalence factor that ends an episode of the env built
     by ``make_env()`` charge-sustaining (|SOC_end − SOC_start| < ``tol``), by bisection,
@@ -81,7 +82,8 @@ def tune_ecms(
 
     ``strict=False``: where no s in [low, high] can end charge-sustaining (a flat-out lap
     leaves the engine no torque to charge with), return the end of the range that comes
-    closest instead of raising.
+    closest instead of raising. ``soc_change``: the ΔSOC to end at instead of 0 (a task
+    whose optimum uses its SOC window, e.g. HEVLap-v0's endurance stint).
     """
     from hev_gym.evaluate import run_episode
 
@@ -90,7 +92,7 @@ def tune_ecms(
 
     def final_soc_error(s: float) -> float:
         row, _ = run_episode(env, ECMSPolicy(env, s), seed=0)
-        seen[s] = float(row["soc_end"]) - float(row["soc_start"])
+        seen[s] = float(row["soc_end"]) - float(row["soc_start"]) - soc_change
         return seen[s]
 
     try:
@@ -99,7 +101,28 @@ def tune_ecms(
         if strict:
             raise
         s = min((low, high), key=lambda x: abs(seen[x]))
-    return s, seen[s] if s in seen else final_soc_error(s)
+    return s, (seen[s] if s in seen else final_soc_error(s)) + soc_change
+
+
+FLOOR_MARGIN = 0.01
+"""On a task with a SOC floor, ECMS is tuned to end this far [-] above it."""
+
+
+def task_soc_change(env: Any) -> tuple[float, float]:
+    """Return (the ΔSOC a tuned ECMS should end an episode of ``env`` with, its tolerance):
+    0 ± 0.01 (charge sustaining), or on a task with a SOC floor (HEVLap-v0's endurance
+    stint, whose optimum uses its window) :data:`FLOOR_MARGIN` above the floor ± half that."""
+    u = env.unwrapped
+    floor = float(getattr(u, "soc_floor", -1.0))
+    if floor > 0.0:
+        return floor + FLOOR_MARGIN - float(u.soc_init), 0.5 * FLOOR_MARGIN
+    return 0.0, 0.01
+
+
+def tune_ecms_for_task(make_env: Callable[[], Any]) -> tuple[float, float]:
+    """Return (s, ΔSOC) of :func:`tune_ecms` at the env's own target (:func:`task_soc_change`)."""
+    target, tol = task_soc_change(make_env())
+    return tune_ecms(make_env, strict=False, soc_change=target, tol=tol)
 
 
 def tune_equivalence_factor(

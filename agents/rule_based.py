@@ -32,16 +32,25 @@ class RuleBasedPolicy:
        motor adds the rest of the demand, or — when the best-BSFC torque exceeds the
        demand — absorbs the surplus and charges (u < 0).
     3. Below ``soc_low`` the engine always runs on that line (never pure electric).
+
+    ``soc_low`` and ``soc_high`` default to 0.5 and 0.7, or, on a task with a SOC floor
+    (HEVLap-v0's endurance stint), to the floor + 0.01 and the initial SOC: the rules keep
+    inside the task's window.
     The Fig. 18 saturation of the powertrain handles torque limits.
     """
 
     def __init__(
         self,
         env: Any,
-        soc_low: float = 0.5,
-        soc_high: float = 0.7,
+        soc_low: float | None = None,
+        soc_high: float | None = None,
         ev_power_W: float = 15e3,
     ) -> None:
+        floor = float(getattr(env.unwrapped, "soc_floor", -1.0))
+        if soc_low is None:
+            soc_low = floor + 0.01 if floor > 0.0 else 0.5
+        if soc_high is None:
+            soc_high = float(env.unwrapped.soc_init) if floor > 0.0 else 0.7
         if not (0.0 <= soc_low < soc_high <= 1.0):
             raise ValueError(f"need 0 <= soc_low < soc_high <= 1, got soc_low={soc_low}, soc_high={soc_high}")
         if not ev_power_W >= 0:

@@ -92,12 +92,25 @@ def format_info(info: dict[str, Any]) -> str:
     return "\n".join(lines)
 
 
-LAP_POLICIES = ("aecms", "ecms", "rule")
-"""Policies `hev-gym lap` runs today (DP needs the known speed profile of HEVCycle-v0)."""
+LAP_POLICIES = ("aecms", "ecms", "rule", "dp", "const:U")
+"""Policies `hev-gym lap` runs (dp: the task's optimum on the driver's speed trace)."""
 
 
 def make_policy(name: str, env: Any) -> Policy:
-    """Return the policy object for a ``--policy`` value: a baseline name or an SB3 model path."""
+    """Return the policy object for a ``--policy`` value: a baseline name, ``const:U`` or an
+    SB3 model path."""
+    from agents.constant import ConstantSplitPolicy, parse_constant
+
+    try:
+        u = parse_constant(name)
+    except ValueError as e:
+        raise UserError(str(e)) from None
+    if u is not None:
+        return ConstantSplitPolicy(env, u)
+    if name == "dp" and not hasattr(env.unwrapped, "batch"):
+        from agents.dp import DPPolicy, solve_lap_dp
+
+        return DPPolicy(env, solve_lap_dp(env))
     if name == "aecms":
         from agents.aecms import AECMSPolicy
 
@@ -122,8 +135,10 @@ def make_policy(name: str, env: Any) -> Policy:
 
 
 def run_lap(vehicle: str, track: str, policy: str, chassis: str, alpha: float, sets: list[str] | None,
-            plots: str | None = None) -> tuple[dict[str, Any], gym.Env, dict[str, np.ndarray]]:
-    """Run one lap and return (result row, env, trace); writes the figures if ``plots``."""
+            plots: str | None = None, objective: str = "thesis",
+            laps: int | None = None) -> tuple[dict[str, Any], gym.Env, dict[str, np.ndarray]]:
+    """Run an episode of HEVLap-v0 (default: one lap of the thesis task) and return
+    (result row, env, trace); writes the figures if ``plots``."""
     import gymnasium as gym
 
     import hev_gym  # noqa: F401 - registers the env ids
@@ -131,7 +146,8 @@ def run_lap(vehicle: str, track: str, policy: str, chassis: str, alpha: float, s
     from hev_gym.evaluate import run_episode
 
     design = _vehicle(vehicle, sets)
-    env = gym.make("HEVLap-v0", vehicle=design, track=track, chassis=chassis, alpha=alpha, control="split")
+    env = gym.make("HEVLap-v0", vehicle=design, track=track, chassis=chassis, alpha=alpha,
+                   control="split", objective=objective, laps=laps)
     pol = make_policy(policy, env)
     row, trace = run_episode(env, pol, seed=0)
     row["policy"] = policy
@@ -142,7 +158,8 @@ def run_lap(vehicle: str, track: str, policy: str, chassis: str, alpha: float, s
 
 def cmd_lap(args: argparse.Namespace) -> int:
     """Run a lap of HEVLap-v0 and print its result (``--json``: the SPEC §6 row)."""
-    row, _, _ = run_lap(args.vehicle, args.track, args.policy, args.chassis, args.alpha, args.set, args.plots)
+    row, _, _ = run_lap(args.vehicle, args.track, args.policy, args.chassis, args.alpha, args.set,
+                        args.plots, args.objective, args.laps)
     if args.json:
         print(json.dumps(row, indent=2))
     else:
@@ -234,7 +251,10 @@ def build_parser() -> argparse.ArgumentParser:
     lap = sub.add_parser("lap", help="run a lap of HEVLap-v0")
     lap.add_argument("--vehicle", default="thesis_neutral", help="bundled name or TOML path")
     lap.add_argument("--track", default="reference", help="bundled name, JSON path or random:SEED")
-    lap.add_argument("--policy", default="aecms", help="aecms, ecms, rule or a saved SB3 model (.zip)")
+    lap.add_argument("--policy", default="aecms", help="aecms, ecms, rule, dp, const:U or a saved SB3 model (.zip)")
+    lap.add_argument("--objective", default="thesis", choices=["thesis", "endurance", "charge_sustaining"],
+                     help="the task (default: one lap with the thesis's FO (120))")
+    lap.add_argument("--laps", type=int, default=None, help="laps (default: the task's: 1, endurance 10)")
     lap.add_argument("--chassis", default="mujoco", choices=["mujoco", "point"])
     lap.add_argument("--alpha", type=float, default=1.0, help="αFO of (120)")
     lap.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a design parameter")

@@ -14,15 +14,18 @@ Each row is the ``lap --json`` / ``cycle --json`` row of SPEC §6 for one policy
   0.30 credits a rule strategy ending 0.037 SOC low with 4 % fuel). On a track, and
   wherever DP cannot end charge-sustaining, the default is kept: a flat-out lap has no
   torque left to charge with, and λ at that boundary prices the last bit of charge, not
-  the energy;
+  the energy. On HEVLap-v0's endurance and charge-sustaining tasks, at the task's own price
+  of electrochemical energy (1/``CHARGE_SUSTAINING_S``, source ``task``);
 * ``dp_bound_g`` and ``gap_to_dp_bound_pct`` (cycles): the exact lower bound on the same
   speed profile, DP's least fuel ending at this policy's own final SOC — no correction.
 
 ECMS runs with its equivalence factor tuned for charge sustaining (|ΔSOC| < 0.01) unless
-``ecms_s`` is given. On a track (HEVLap-v0), the dp row is DP's optimal split schedule for
-the speed trace of the A-ECMS lap (made a drive cycle, solved on HEVCycle-v0's 1-D model at
-``LAP_DP_DT_S`` steps) replayed open-loop in the lap env: the driver, not the split, sets
-the speed, so every row is measured on the same model.
+``ecms_s`` is given; on HEVLap-v0's endurance task it is tuned to end just above the SOC
+floor, where the task's optimum ends. On a track (HEVLap-v0), the dp row is DP's optimum
+of the task's own cost on the driver's speed trace (:func:`agents.dp.solve_lap_dp`: the
+driver, not the split, sets the speed), replayed closed-loop in the lap env, so every row
+is measured on the same model; ``const:U`` rows split U on every step. Every row carries
+the env's undiscounted ``return``; a track's rows are ranked by it (best first).
 """
 
 from __future__ import annotations
@@ -41,42 +44,37 @@ import numpy as np
 from hev_gym.objective import fuel_L_per_100km, soc_corrected_fuel_kg
 
 BASELINES = ("aecms", "ecms", "rule", "dp")
-"""Policy names :func:`compare` knows (anything else must be a saved SB3 model .zip)."""
-LAP_DP_DT_S = 0.5
-"""DP stage length [s] for the speed trace of a lap (a lap is ~1 min; corners last seconds)."""
+"""Policy names :func:`compare` knows besides ``const:U`` (anything else must be a saved SB3
+model .zip)."""
+TRACK_BASELINES = ("aecms", "ecms", "rule", "const:-1", "const:-0.5", "const:0", "const:0.5",
+                   "const:1", "dp")
+"""The default policies of a track's comparison: every baseline and the constant splits."""
+
 MARGINAL_SOC_STEP = 0.002
 """Half step [-] of the central difference of DP's least fuel in SOC_end (λ): small, since
 the least fuel is convex in SOC_end (on a 160 s cycle λ rises by 50 % over ±0.004); on
 WLTC it spans ~60 g of fuel, far above the DP's grid accuracy."""
 
 
-def _make_env(vehicle: Any, cycle: Any, track: Any, chassis: str):
+def _make_env(vehicle: Any, cycle: Any, track: Any, chassis: str, objective: str | None = None):
     import gymnasium as gym
 
     import hev_gym  # noqa: F401 - registers the env ids
 
     if cycle is not None:
         return gym.make("HEVCycle-v0", vehicle=vehicle, cycle=cycle, control="split")
-    return gym.make("HEVLap-v0", vehicle=vehicle, track=track, chassis=chassis, control="split")
-
-
-def _lap_dp(vehicle: Any, trace: dict[str, np.ndarray], dp_options: dict[str, Any]):
-    """Return DP's optimum for the speed trace of a lap (one HEVCycle-v0 on that trace)."""
-    from agents.dp import solve_dp
-    from hev_gym.cycles import cycle_from_trace
-
-    lap_cycle = cycle_from_trace(trace["t_s"], trace["speed_kmh"] / 3.6, name="lap")
-    kw = dict(vehicle=vehicle, cycle=lap_cycle, control="split", dt=LAP_DP_DT_S)
-    return solve_dp(kw, **dp_options)
+    kw = {} if objective is None else {"objective": objective}
+    return gym.make("HEVLap-v0", vehicle=vehicle, track=track, chassis=chassis, control="split", **kw)
 
 
 def compare(
     vehicle: Any = "thesis_neutral",
     cycle: Any = None,
     track: Any = None,
-    policies: Sequence[str] = BASELINES,
+    policies: Sequence[str] | None = None,
     *,
     chassis: str = "mujoco",
+    objective: str | None = None,
     ecms_s: float | None = None,
     dp_options: dict[str, Any] | None = None,
     traces: dict[str, dict[str, np.ndarray]] | None = None,
@@ -88,7 +86,9 @@ def compare(
         vehicle: bundled name, TOML path or VehicleDesign.
         cycle: a drive cycle (HEVCycle-v0) — exactly one of ``cycle`` and ``track``.
         track: a track (HEVLap-v0, ``chassis``).
-        policies: names from :data:`BASELINES` or paths to saved SB3 models.
+        policies: names from :data:`BASELINES`, ``const:U`` or paths to saved SB3 models;
+            None: :data:`BASELINES` on a cycle, :data:`TRACK_BASELINES` on a track.
+        objective: HEVLap-v0's task (None: the env's default, the endurance stint).
         ecms_s: fixed ECMS equivalence factor; None: tuned for charge sustaining.
         dp_options: extra keyword arguments of :func:`agents.dp.solve_dp`.
         traces: if given, filled with each policy's per-step trace arrays (for plots).
@@ -99,17 +99,21 @@ def compare(
     Raises:
         ValueError: one-line message on a bad combination or an unknown policy.
     """
+    from agents.constant import ConstantSplitPolicy, parse_constant
     from hev_gym.evaluate import run_episode
 
     if (cycle is None) == (track is None):
         raise ValueError("compare needs exactly one of a cycle (--cycle) or a track (--track)")
+    if policies is None:
+        policies = BASELINES if track is None else TRACK_BASELINES
     names = [str(p) for p in policies]
     if not names:
-        raise ValueError(f"no policies to compare; allowed: {', '.join(BASELINES)} or a .zip")
+        raise ValueError(f"no policies to compare; allowed: {', '.join(BASELINES)}, const:U or a .zip")
     for p in names:
-        if p not in BASELINES and not p.endswith(".zip"):
+        if p not in BASELINES and not p.endswith(".zip") and parse_constant(p) is None:
             raise ValueError(
-                f"unknown policy {p!r}; allowed: {', '.join(BASELINES)} or a saved SB3 model (.zip)"
+                f"unknown policy {p!r}; allowed: {', '.join(BASELINES)}, const:U (U in [-1, 1]) "
+                "or a saved SB3 model (.zip)"
             )
         if p.endswith(".zip") and not Path(p).exists():
             raise ValueError(f"policy {p!r}: file not found")
@@ -123,30 +127,33 @@ def compare(
     rows: dict[str, dict[str, Any]] = {}
     runs: dict[str, dict[str, np.ndarray]] = {} if traces is None else traces
     dp_result = None
-    # dp last on a track: it needs the A-ECMS lap's speed trace
-    order = [p for p in names if not (track is not None and p == "dp")]
-    if len(order) < len(names):
-        order.append("dp")
+    order = names
+
+    def make() -> Any:
+        return _make_env(vehicle, cycle, track, chassis, objective)
+
     for i, name in enumerate(order, start=1):
         tag = f"[{i}/{len(order)}] {name}"
         say(f"{tag} ...")
         t_policy = time.perf_counter()
-        env = _make_env(vehicle, cycle, track, chassis)
-        if name == "aecms":
+        env = make()
+        if parse_constant(name) is not None:
+            policy = ConstantSplitPolicy(env, parse_constant(name))
+        elif name == "aecms":
             from agents.aecms import AECMSPolicy
 
             policy = AECMSPolicy(env)
         elif name == "ecms":
-            from agents.ecms import ECMSPolicy, tune_ecms
+            from agents.ecms import ECMSPolicy, task_soc_change, tune_ecms_for_task
 
             s = ecms_s
             if s is None:
-                say(f"{tag}: tuning the equivalence factor for charge sustaining ...")
-                s, dsoc = tune_ecms(lambda: _make_env(vehicle, cycle, track, chassis),
-                                    strict=False)
-                if abs(dsoc) >= 0.01:
+                target, tol = task_soc_change(env)
+                say(f"{tag}: tuning the equivalence factor for ΔSOC {target:+.3f} ...")
+                s, dsoc = tune_ecms_for_task(make)
+                if abs(dsoc - target) >= tol:
                     warnings.warn(
-                        f"ECMS cannot end charge-sustaining here; s={s:g} comes closest "
+                        f"ECMS cannot end at ΔSOC {target:+.3f} here; s={s:g} comes closest "
                         f"(ΔSOC {dsoc:+.4f})", stacklevel=2)
             policy = ECMSPolicy(env, s)
         elif name == "rule":
@@ -154,17 +161,13 @@ def compare(
 
             policy = RuleBasedPolicy(env)
         elif name == "dp":
-            from agents.dp import DPPolicy, solve_dp
+            from agents.dp import DPPolicy, solve_dp, solve_lap_dp
 
             if track is None:
                 dp_result = solve_dp(env, **dp_options)
             else:
-                if "aecms" not in runs:
-                    from agents.aecms import AECMSPolicy
-
-                    say(f"{tag}: the A-ECMS lap for the speed trace ...")
-                    _, runs["aecms"] = run_episode(env, AECMSPolicy(env), seed=0)
-                dp_result = _lap_dp(vehicle, runs["aecms"], dp_options)
+                lap_options = {k: v for k, v in dp_options.items() if k != "progress"}
+                dp_result = solve_lap_dp(env, **lap_options)
             policy = DPPolicy(env, dp_result)
         else:
             from agents.sb3 import load_model
@@ -172,9 +175,7 @@ def compare(
 
             policy = load_model(name, env)
             say(f"{tag}: evaluating over seeds 0, 1, 2 ...")
-            spread = evaluate_policy_seeds(
-                lambda: _make_env(vehicle, cycle, track, chassis), policy, (0, 1, 2)
-            )
+            spread = evaluate_policy_seeds(make, policy, (0, 1, 2))
         row, runs[name] = run_episode(env, policy, seed=0)
         row["policy"] = name
         if name.endswith(".zip"):  # learned rows carry ± std over evaluation seeds, n_seeds
@@ -185,6 +186,10 @@ def compare(
     out = [rows[n] for n in names]
     pack_J = float(env.unwrapped.design.battery.energy_J)  # the vehicle every row ran
     eta, source = 0.30, "default"
+    if track is not None and env.unwrapped.objective != "thesis":  # the task's own price
+        from hev_gym.envs.lap import CHARGE_SUSTAINING_S
+
+        eta, source = 1.0 / CHARGE_SUSTAINING_S, "task"
     sustaining = dp_result is not None and abs(dp_result.soc_final - dp_result.soc_init) < 1e-3
     if sustaining and track is None:
         from hev_gym.constants import GASOLINE_LHV_J_KG
@@ -195,6 +200,7 @@ def compare(
         except ValueError as e:  # e.g. a cycle on which the DP burns no fuel
             warnings.warn(f"SOC correction at the default efficiency 0.30: {e}", stacklevel=2)
     for r in out:
+        r["delta_soc"] = float(r["soc_end"]) - float(r["soc_start"])
         fuel_kg = r["fuel_g"] / 1000.0
         corrected = soc_corrected_fuel_kg(fuel_kg, r["soc_start"], r["soc_end"], pack_J, eta)
         r["soc_corrected_fuel_L_per_100km"] = fuel_L_per_100km(corrected, r["distance_m"])
@@ -213,6 +219,8 @@ def compare(
         r["gap_to_dp_pct"] = (
             100.0 * (r["soc_corrected_fuel_L_per_100km"] / ref - 1.0) if ref else None
         )
+    if track is not None:  # ranked by the env's own return, best first
+        out.sort(key=lambda r: -r["return"])
     return out
 
 
@@ -287,11 +295,13 @@ def compare_figures(
 
 COLUMNS = (
     ("policy", "policy", "{}"),
+    ("return", "return", "{:.2f}"),
     ("completed", "done", "{}"),
     ("fuel_g", "fuel g", "{:.1f}"),
     ("fuel_L_per_100km", "L/100km", "{:.3f}"),
     ("soc_start", "SOC0", "{:.3f}"),
     ("soc_end", "SOC1", "{:.4f}"),
+    ("delta_soc", "ΔSOC", "{:+.4f}"),
     ("soc_corrected_fuel_L_per_100km", "corr L/100km", "{:.3f}"),
     ("gap_to_dp_pct", "gap to DP %", "{:+.2f}"),
     ("gap_to_dp_bound_pct", "vs DP same SOC %", "{:+.2f}"),
@@ -321,9 +331,12 @@ def add_compare_parser(subparsers: Any) -> argparse.ArgumentParser:
     where.add_argument("--cycle", help="WLTC, NEDC, UDDS, HWFET, FTP75 or a CSV (HEVCycle-v0)")
     p.add_argument(
         "--policies",
-        default=",".join(BASELINES),
-        help="comma-separated: aecms, ecms, rule, dp (cycles) or saved SB3 models (.zip)",
+        default=None,
+        help="comma-separated: aecms, ecms, rule, dp, const:U or saved SB3 models (.zip); "
+             f"default {','.join(BASELINES)} on a cycle, {','.join(TRACK_BASELINES)} on a track",
     )
+    p.add_argument("--objective", default=None, choices=["endurance", "thesis", "charge_sustaining"],
+                   help="HEVLap-v0's task (laps only; default: the env's, the endurance stint)")
     p.add_argument("--chassis", default="mujoco", choices=["mujoco", "point"], help="laps only")
     p.add_argument("--ecms-s", type=float, default=None, help="fixed ECMS s (default: tuned)")
     p.add_argument("--json", action="store_true", help="print the JSON list of SPEC §6 rows")
@@ -337,7 +350,8 @@ def add_compare_parser(subparsers: Any) -> argparse.ArgumentParser:
 
 def cmd_compare(args: argparse.Namespace) -> int:
     """Run ``hev-gym compare``; print the table (or ``--json`` list); return the exit code."""
-    names = [p.strip() for p in str(args.policies).split(",") if p.strip()]
+    names = None if args.policies is None else [
+        p.strip() for p in str(args.policies).split(",") if p.strip()]
     traces: dict[str, dict[str, np.ndarray]] = {}
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
@@ -347,6 +361,7 @@ def cmd_compare(args: argparse.Namespace) -> int:
             track=args.track,
             policies=names,
             chassis=getattr(args, "chassis", "mujoco"),
+            objective=getattr(args, "objective", None),
             ecms_s=getattr(args, "ecms_s", None),
             traces=traces,
             progress=getattr(args, "progress", True),
@@ -354,8 +369,9 @@ def cmd_compare(args: argparse.Namespace) -> int:
     for w in caught:
         print(f"hev-gym compare: note: {w.message}", file=sys.stderr)
     if getattr(args, "plots", None):
-        env = _make_env(args.vehicle, args.cycle, args.track, getattr(args, "chassis", "mujoco"))
-        shown = {n: traces[n] for n in names if n in traces}
+        env = _make_env(args.vehicle, args.cycle, args.track, getattr(args, "chassis", "mujoco"),
+                        getattr(args, "objective", None))
+        shown = {r["policy"]: traces[r["policy"]] for r in rows if r["policy"] in traces}
         paths = compare_figures(shown, env, args.plots, prefix=str(args.cycle or args.track))
         print(f"hev-gym compare: wrote {len(paths)} figures to {args.plots}", file=sys.stderr)
     if args.json:

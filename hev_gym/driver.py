@@ -7,6 +7,7 @@ file carries them under the canonical dotted names of SPEC §2.12.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Any
 
@@ -33,6 +34,8 @@ class DriverDesign:
         ksecu: ksecu [-], security factor on the stopping distance (13).
         kturn_m: kturn [m], turns tighter than this get extra braking margin (13).
         kv_per_s: kv [1/s], corner entry speed vturn = kv·Rturn (15).
+        pace_kmh: the driver's pace cap [km/h], the target speed of an endurance stint
+            (inf: no cap, the thesis driver, who always races).
     """
 
     ka_per_s: float = 2.0
@@ -40,6 +43,7 @@ class DriverDesign:
     ksecu: float = 0.59
     kturn_m: float = 8.0
     kv_per_s: float = 1.0
+    pace_kmh: float = math.inf
 
     def __post_init__(self) -> None:
         require_range("driver.ka_per_s", self.ka_per_s, 0.0, 100.0, low_open=True, unit="1/s")
@@ -47,6 +51,8 @@ class DriverDesign:
         require_range("driver.ksecu", self.ksecu, 0.0, 20.0)
         require_range("driver.kturn_m", self.kturn_m, 0.0, 1000.0, unit="m")
         require_range("driver.kv_per_s", self.kv_per_s, 0.0, 20.0, low_open=True, unit="1/s")
+        if self.pace_kmh != math.inf:  # inf: no cap
+            require_range("driver.pace_kmh", self.pace_kmh, 0.0, 400.0, low_open=True, unit="km/h")
 
 
 @dataclass(frozen=True)
@@ -189,13 +195,9 @@ class PedalController:
         self.state[kernel.PEDAL_THROTTLE] = value
 
     def turn_speed_m_s(self, turn_radius_m: float) -> float:
-        """Return vturn of (15), kv·Rturn, capped by the tyres' lateral grip.
-
-        kv·Rturn asks for a lateral acceleration kv²·Rturn that grows with the radius;
-        on the thesis's track it stayed below the grip limit (its laps finished). Our
-        tracks are not theirs, so a driver who knows his car never asks for more than
-        ``lateral_grip_m_s2``: vturn = min(kv·R, sqrt(a_grip·R)) (docs/deviations.md).
-        """
+        """Return vturn of (15), kv·Rturn, capped smoothly by the tyres' lateral grip:
+        1/vturn² = 1/(kv·R)² + 1/(agrip·R) (``kernels.driver.turn_speed_m_s``,
+        docs/deviations/lap.md)."""
         return float(kernel.turn_speed_m_s(self.tables, float(turn_radius_m)))
 
     def reset(self) -> None:

@@ -59,9 +59,12 @@ def run_episode(env: Any, policy: Policy, seed: int | None = 0) -> tuple[dict[st
 
 
 def result_row(env: Any, info: dict[str, Any], wall_s: float, episode_return: float) -> dict[str, Any]:
-    """Return the ``lap --json`` / ``cycle --json`` row of SPEC §6 from the last info."""
+    """Return the ``lap --json`` / ``cycle --json`` row of SPEC §6 from the last info, with
+    the env's undiscounted ``return``."""
     if hasattr(env, "result_row"):  # HEVCycle-v0 builds its own row (cycle, speed RMSE)
-        return env.result_row(info, wall_s, episode_return)
+        row = env.result_row(info, wall_s, episode_return)
+        row["return"] = float(episode_return)
+        return row
     pt = env.powertrain
     e = pt.state.energy_J
     fuel_kg = pt.state.fuel_used_kg
@@ -95,6 +98,11 @@ def result_row(env: Any, info: dict[str, Any], wall_s: float, episode_return: fl
         "realtime_factor": sim / wall_s if wall_s > 0 else float("inf"),
         "soc_corrected_fuel_L_per_100km": fuel_L_per_100km(corrected, dist),
         "wheel_positive_MJ": e["wheel_positive"] / 1e6,
+        "return": float(episode_return),
+        "objective": env.objective,
+        "laps": env.laps,
+        "braking_time_fraction": float(info["braking_time_fraction"]),
+        "pedal_reversals": int(info["pedal_reversals"]),
     }
 
 

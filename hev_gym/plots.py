@@ -134,6 +134,21 @@ def lap_figures(env: gym.Env, trace: dict, out: str | Path, prefix: str = "lap")
     ax.set_title(f"{u.design.name} on {u.track.name}: speed and gear (thesis Fig. 74/85)")
     paths.append(_save(fig, out / f"{prefix}_speed_gear.png"))
 
+    # the driver's pedal over the lap: throttle up, brake down (§4.3)
+    fig, ax = plt.subplots(figsize=(8, 3.5))
+    ax.fill_between(t, 0.0, trace["throttle_pedal"], step="post", color="tab:green", alpha=0.6,
+                    lw=0, label="throttle k")
+    ax.fill_between(t, 0.0, -trace["brake_pedal"], step="post", color="tab:red", alpha=0.6,
+                    lw=0, label="brake kb")
+    ax.axhline(0.0, color="0.3", lw=0.6)
+    ax.set_ylim(-1.05, 1.05)
+    ax.set_xlabel("time [s]")
+    ax.set_ylabel("pedal: k (+), kb (−)")
+    ax.legend(loc="upper right", fontsize=8)
+    braking = float(np.mean(trace["brake_pedal"] > 0)) * 100.0
+    ax.set_title(f"Driver's pedal (11)–(16): braking {braking:.0f} % of the time")
+    paths.append(_save(fig, out / f"{prefix}_pedal.png"))
+
     # acceleration and fuel rate (Fig. 75/86)
     dt = np.diff(t, prepend=t[0])
     fuel_rate = np.diff(trace["fuel_g"], prepend=trace["fuel_g"][0]) / np.where(dt > 0, dt, 1.0)

@@ -391,15 +391,18 @@ class Powertrain:
         return int(_shift_state(self.tables, self.state.values, float(wheel_speed_rad_s),
                                   float(throttle_pedal), float(brake_pedal), float(dt_s)))
 
-    def aecms(self, wheel_speed_rad_s: float, throttle_pedal: float, dt_s: float) -> float:
-        """Return the A-ECMS split u* for this step and adapt s every Δt by (24)."""
+    def aecms(self, wheel_speed_rad_s: float, throttle_pedal: float, dt_s: float,
+              soc_ref: float | None = None) -> float:
+        """Return the A-ECMS split u* for this step and adapt s every Δt by (24), toward
+        ``soc_ref`` (default: the design's SOCref)."""
         v = self.state.values
         tb = self.tables
         v[pk.P_SINCE_ADAPT] += dt_s
         if v[pk.P_SINCE_ADAPT] >= tb.psd_adapt_period_s - 1e-12:
             v[pk.P_SINCE_ADAPT] = 0.0
-            new_s = pk.adapt_equivalence_factor(tb, float(v[pk.P_S_PREV]), float(v[pk.P_S_PREV2]),
-                                                float(v[pk.P_SOC]))
+            ref = tb.psd_soc_ref if soc_ref is None else float(soc_ref)
+            new_s = pk.equivalence_factor(float(v[pk.P_S_PREV]), float(v[pk.P_S_PREV2]),
+                                          float(v[pk.P_SOC]), tb.psd_kp, ref)
             v[pk.P_S_PREV2] = v[pk.P_S_PREV]
             v[pk.P_S_PREV] = new_s
             v[pk.P_S] = new_s

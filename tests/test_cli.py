@@ -66,7 +66,7 @@ LAP_KEYS = {
     "policy", "vehicle", "track", "completed", "failure", "lap_time_s", "distance_m", "fuel_g",
     "fuel_L_per_100km", "Et_MJ", "Ee_MJ", "energy_MJ", "regen_MJ", "soc_start", "soc_end", "FO",
     "alpha", "sim_s", "wall_s", "realtime_factor", "soc_corrected_fuel_L_per_100km",
-    "wheel_positive_MJ",
+    "wheel_positive_MJ", "return", "objective", "laps", "braking_time_fraction", "pedal_reversals",
 }
 
 
@@ -77,7 +77,8 @@ def test_lap_json_keys_and_plots(tmp_path, capsys):
     assert row["completed"] and row["policy"] == "aecms" and row["track"] == "reference"
     assert row["energy_MJ"] == pytest.approx(row["Et_MJ"] + row["Ee_MJ"])
     names = {p.name for p in tmp_path.glob("*.png")}
-    for fig in ("speed_gear", "accel_fuel", "track_map", "bsfc_points", "etm_points", "energy_split", "mass_split"):
+    for fig in ("speed_gear", "pedal", "accel_fuel", "track_map", "bsfc_points", "etm_points",
+                "energy_split", "mass_split"):
         assert f"thesis_neutral_reference_{fig}.png" in names, fig
 
 

@@ -1,9 +1,11 @@
 """The thesis's driver (§4): steering (10) and pedal (11)-(16) on their kernel.
 
-The reference values were computed with the pure-Python ``PedalController`` and
-``SteeringController`` of commit 949a9f5, before the laws moved into
-``hev_gym.kernels.driver``; the kernel must reproduce them (to round-off), called directly
-and through the controllers.
+The steering's reference values were computed with the pure-Python ``SteeringController``
+of commit 949a9f5, before the law moved into ``hev_gym.kernels.driver``; the kernel must
+reproduce them (to round-off). The pedal law is the racing driver of
+docs/deviations/lap.md, tested by its properties: the ramp (14), the brake point from (12),
+(13) and (16), decisive braking held until vturn, kv acting on every radius (15), the pace
+cap, and no brake/throttle chatter on an approach.
 """
 
 from __future__ import annotations
@@ -31,12 +33,6 @@ PEDAL_STEPS = [  # speed [m/s], roadside [m], turn radius [m], dt [s]
     (30.0, 0.2, 25.0, 0.01), (12.0, 20.0, 400.0, 0.01), (25.0, 30.0, 0.0, 0.01),
     (25.0, 300.0, 0.0, 0.05), (8.0, 15.0, 6.0, 0.05),
 ]
-PEDALS = [(0.02, 0.0), (0.22, 0.0), (0.62, 0.0), (1.0, 0.0), (0.0, 0.7171875), (0.0, 0.75),
-          (0.0, 0.75), (0.02, 0.0), (0.0, 0.75), (0.0, 0.08854166666666666), (0.1, 0.0)]
-"""(k, kb) of PEDAL_STEPS in sequence, default DriverDesign, PEDAL_ARGS."""
-PEDALS_SPORT = [(0.05, 0.0), (0.55, 0.0), (0.7, 0.0), (0.7, 0.0), (0.7, 0.0), (0.7, 0.0),
-                (0.7, 0.0), (0.7, 0.0), (0.0, 1.0), (0.0, 0.13020833333333334), (0.25, 0.0)]
-"""(k, kb) of PEDAL_STEPS in sequence, SPORT design, SPORT_ARGS."""
 
 STEER_STEPS = [  # lateral error [m], heading error [rad], curvature [1/m], dt [s]
     (0.2, 0.05, 0.01, 0.01), (0.25, 0.04, 0.012, 0.01), (-0.1, -0.02, -0.02, 0.02),
@@ -61,34 +57,99 @@ def steering() -> SteeringController:
 
 # --------------------------------------------------------------------------- pedal (11)-(16)
 
-
-@pytest.mark.parametrize(("design", "args", "expected"),
-                         [(DriverDesign(), PEDAL_ARGS, PEDALS), (SPORT, SPORT_ARGS, PEDALS_SPORT)])
-def test_pedals_reproduce_the_reference_sequence(design, args, expected):
-    p = PedalController(design, **args)
-    got = [p.pedals(*s) for s in PEDAL_STEPS]
-    np.testing.assert_allclose(got, expected, rtol=RTOL, atol=0.0)
-    assert all(type(k) is float and type(kb) is float for k, kb in got)
-    # the kernel itself, on its own tables and memory
-    tables = kernel.driver_tables(PedalController(design, **args), None)
-    state = np.zeros(kernel.N_PEDAL_STATE)
-    direct = [kernel.pedals(tables, state, *s) for s in PEDAL_STEPS]
-    np.testing.assert_allclose(direct, expected, rtol=RTOL, atol=0.0)
-    assert state[kernel.PEDAL_THROTTLE] == expected[-1][0]
+A_MAX = min(PEDAL_ARGS["max_brake_force_N"], PEDAL_ARGS["grip_force_N"]) / PEDAL_ARGS["mass_kg"]
+KB_MAX = PEDAL_ARGS["grip_force_N"] / PEDAL_ARGS["max_brake_force_N"]
 
 
-def test_distances_and_turn_speed_reproduce_the_reference():  # (12)(13)(15)
-    p, q = pedal(), pedal(SPORT, **SPORT_ARGS)
+def brake_point_m(p: PedalController, v: float, r: float) -> float:
+    """Lrs at the brake point: (16)'s distance from v to vturn at the full deceleration of
+    (12), plus (13)'s security distance at vturn."""
+    vt = p.turn_speed_m_s(r)
+    return (v**2 - vt**2) / (2 * A_MAX) + p.security_distance_m(vt, r)
+
+
+def test_throttle_ramps_by_ka_up_to_kmax_on_an_open_road():  # (14)
+    p = pedal(DriverDesign(ka_per_s=2.0, kmax=0.8))
+    got = [p.pedals(10.0, 300.0, 1e4, 0.1)[0] for _ in range(6)]
+    np.testing.assert_allclose(got, [0.2, 0.4, 0.6, 0.8, 0.8, 0.8], rtol=1e-12)
+    assert p.pedals(10.0, 300.0, 1e4, 0.1)[1] == 0.0
+
+
+def test_the_brake_point_is_the_braking_distance_plus_the_security_distance_at_vturn():
+    p = pedal()
+    v, r = 30.0, 25.0
+    lrs = brake_point_m(p, v, r)
+    # outside the brake point (by more than the entry hysteresis): no brake
+    k, kb = p.pedals(v, lrs + 5.0, r, 0.01)
+    assert kb == 0.0
+    # inside it: decisive braking at the full deceleration of (12), within the grip cap
+    p.reset()
+    k, kb = p.pedals(v, lrs - 5.0, r, 0.01)
+    assert k == 0.0 and 0.95 * KB_MAX <= kb <= KB_MAX
+    assert p.state[kernel.PEDAL_BRAKING] == 1.0
+
+
+def test_braking_holds_until_vturn_then_releases_without_chatter():
+    p = pedal()
+    r = 25.0
+    vt = p.turn_speed_m_s(r)
+    lrs = brake_point_m(p, 30.0, r)
+    assert p.pedals(30.0, lrs - 1.0, r, 0.01)[1] > 0.0
+    # below the envelope but still above vturn: the brake stays on (hysteresis)
+    assert p.pedals(0.5 * (30.0 + vt), 1e3, r, 0.01)[1] > 0.0
+    # vturn reached: off the brake, and the throttle does not snap back
+    k, kb = p.pedals(vt - 0.01, 1e3, r, 0.01)
+    assert kb == 0.0 and k <= p.design.ka_per_s * 0.01 + 1e-12
+
+
+def test_an_approach_to_a_turn_has_one_reversal():
+    """A point mass with the driver's pedals on a straight into a turn at Lrs = 0: throttle,
+    one decisive brake, the turn's speed reached before the roadside, no chatter."""
+    p = pedal()
+    m, dt, r = PEDAL_ARGS["mass_kg"], 0.01, 20.0
+    v, x, road = 10.0, 0.0, 400.0
+    signs, kbs = [], []
+    while x < road:
+        k, kb = p.pedals(v, road - x, r, dt)
+        a = 4.0 * k - kb * PEDAL_ARGS["max_brake_force_N"] / m
+        v = max(v + a * dt, 0.0)
+        x += v * dt
+        signs.append(1 if k > 0 else (-1 if kb > 0 else 0))
+        kbs.append(kb)
+    nz = [s for s in signs if s]
+    reversals = sum(1 for a, b in zip(nz, nz[1:], strict=False) if a != b)
+    assert reversals == 1
+    assert max(kbs) >= 0.95 * KB_MAX
+    assert v <= p.turn_speed_m_s(r) + 1e-9
+
+
+def test_kv_moves_the_turn_speed_on_every_radius_and_never_exceeds_the_grip():  # (15)
+    for r in (5.0, 14.0, 30.0, 54.0, 200.0):
+        v = [pedal(DriverDesign(kv_per_s=kv)).turn_speed_m_s(r) for kv in (0.5, 0.75, 1.0, 2.0, 5.0)]
+        assert all(b > a for a, b in zip(v, v[1:], strict=False)), (r, v)
+        assert v[-1] <= math.sqrt(PEDAL_ARGS["lateral_grip_m_s2"] * r)
+    # far below the grip it is (15) itself
+    assert pedal(DriverDesign(kv_per_s=0.1)).turn_speed_m_s(5.0) == pytest.approx(0.5, rel=1e-3)
+    assert pedal().turn_speed_m_s(0.0) == 0.0
+
+
+def test_distances_follow_12_and_13():
+    p = pedal()
     np.testing.assert_allclose([p.stopping_distance_m(v) for v in (0.0, 10.0, 33.3)],
-                               [0.0, 5.666666666666666, 62.837099999999985], rtol=RTOL)
-    assert q.stopping_distance_m(10.0) == pytest.approx(6.25, rel=RTOL)
-    np.testing.assert_allclose(
-        [p.security_distance_m(v, r) for v, r in ((10.0, 20.0), (30.0, 0.0), (20.0, 500.0))],
-        [10.347333333333333, 240801.08999999997, 36.25397333333333], rtol=RTOL)
-    np.testing.assert_allclose([p.turn_speed_m_s(r) for r in (0.0, 5.0, 20.0, 200.0)],
-                               [0.0, 5.0, 13.416407864998739, 42.42640687119285], rtol=RTOL)
-    np.testing.assert_allclose([q.turn_speed_m_s(r) for r in (20.0, 200.0)], [26.0, 260.0],
-                               rtol=RTOL)
+                               [v**2 / (2 * A_MAX) for v in (0.0, 10.0, 33.3)], rtol=RTOL)
+    d = p.design
+    for v, r in ((10.0, 20.0), (20.0, 500.0)):
+        assert p.security_distance_m(v, r) == pytest.approx(
+            (1 + d.ksecu * (1 + d.kturn_m / r)) * v**2 / (2 * A_MAX), rel=RTOL)
+
+
+def test_the_pace_cap_governs_the_throttle():
+    p = pedal(DriverDesign(ka_per_s=100.0, pace_kmh=72.0))  # 20 m/s
+    assert p.pedals(15.0, 300.0, 1e4, 0.1) == (1.0, 0.0)
+    assert p.pedals(19.5, 300.0, 1e4, 0.1)[0] == pytest.approx(0.5)
+    assert p.pedals(20.5, 300.0, 1e4, 0.1) == (0.0, 0.0)  # above the cap: coast, no brake
+    with pytest.raises(ValueError, match="driver.pace_kmh"):
+        DriverDesign(pace_kmh=-5.0)
 
 
 def test_stopping_distance_uses_the_smaller_force():  # (12)
@@ -115,6 +176,16 @@ def test_changing_a_pedal_parameter_rebuilds_the_tables():
     p.lateral_grip_m_s2 = None
     assert p.tables.lateral_grip_capped == 0.0
     assert p.turn_speed_m_s(200.0) == pytest.approx(1.3 * 200.0)
+
+
+def test_the_kernel_is_the_controller():
+    p = pedal(SPORT, **SPORT_ARGS)
+    got = [p.pedals(*a) for a in PEDAL_STEPS]
+    assert all(type(k) is float and type(kb) is float for k, kb in got)
+    tables = kernel.driver_tables(PedalController(SPORT, **SPORT_ARGS), None)
+    state = np.zeros(kernel.N_PEDAL_STATE)
+    direct = [kernel.pedals(tables, state, *a) for a in PEDAL_STEPS]
+    np.testing.assert_allclose(direct, got, rtol=RTOL, atol=0.0)
 
 
 # --------------------------------------------------------------------------- steering (10)
@@ -177,11 +248,12 @@ def test_look_ahead_is_at_least_three_metres():
 def test_driver_tables_join_the_halves():
     p, s = pedal(), steering()
     both = kernel.driver_tables(p, s)
+    n = len(kernel._PEDAL_FIELDS)
     for name in kernel.DriverTables._fields:
-        half = p.tables if name in p.tables._fields[:10] else s.tables
+        half = p.tables if name in p.tables._fields[:n] else s.tables
         assert getattr(both, name) == getattr(half, name), name
-    assert all(math.isnan(getattr(p.tables, n)) for n in kernel.DriverTables._fields[10:])
-    assert all(math.isnan(getattr(s.tables, n)) for n in kernel.DriverTables._fields[:10])
+    assert all(math.isnan(getattr(p.tables, f)) for f in kernel.DriverTables._fields[n:])
+    assert all(math.isnan(getattr(s.tables, f)) for f in kernel.DriverTables._fields[:n])
     assert all(type(v) is float for v in both)
 
 

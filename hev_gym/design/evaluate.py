@@ -58,14 +58,15 @@ def check_chassis(chassis: str) -> str:
 
 
 def make_lap_env(design: VehicleDesign, alpha: float, chassis: str, track: str) -> gym.Env:
-    """Return the HEVLap-v0 env that scores ``design`` (split control, SOC(t0) from the design)."""
+    """Return the HEVLap-v0 env that scores ``design``: one lap, the thesis's FO (120)
+    (``objective="thesis"``), split control, SOC(t0) from the design."""
     import gymnasium as gym
 
     import hev_gym  # noqa: F401 - registers the env ids
 
     return gym.make(
         "HEVLap-v0", vehicle=design, track=track, chassis=chassis, alpha=float(alpha),
-        control="split", soc_init=float(design.battery.soc_init),
+        objective="thesis", laps=1, control="split", soc_init=float(design.battery.soc_init),
     )
 
 

@@ -41,7 +41,7 @@ from hev_gym.vehicle import VehicleDesign, load_vehicle
 
 CONTROL_MODES = ("split", "driver", "full")
 CHASSIS_KINDS = ("mujoco", "point")
-OBJECTIVES = ("thesis", "charge_sustaining")
+OBJECTIVES = ("endurance", "thesis", "charge_sustaining")
 FAILURES = kl.FAILURES
 
 LANE_DEPARTURE_M = 1.0
@@ -57,9 +57,37 @@ ROADSIDE_MAX_M = 300.0
 FF_FRAC = 0.5
 """Curvature feed-forward of (10) is read this fraction of the look-ahead distance ahead."""
 DRIVER_GRIP_MARGIN = 0.6
-"""Share of the tyres' friction µ·g the driver uses in corners (a margin for combined slip)."""
+"""Share of the tyres' friction µ·g the driver plans with, in corners (agrip of (15)) and in
+braking (Flong,MAX of (12)): the margin for combined slip and load transfer."""
 CHARGE_SUSTAINING_S = 2.5
-"""Equivalence factor of the ``charge_sustaining`` objective (fuel-equivalent of battery energy)."""
+"""Equivalence factor of the ``endurance`` and ``charge_sustaining`` objectives: the fuel
+energy that buys one joule of electrochemical energy (the engine's ~36 % best efficiency
+through the motor and the pack and back, ≈ 1/0.4)."""
+
+ENDURANCE_STINT_KM = 20.0
+"""Length of the endurance task's stint [km]: ``laps`` defaults to the whole number of laps
+closest to it (10 on a 2-km track), so that the SOC window binds alike on every track."""
+ENDURANCE_PACE_KMH = 50.0
+"""The stint's pace cap [km/h]: a fuel-saving pace at which the straights need a few kW,
+deep in the engine's low-load region where its efficiency is poor, so how the demand is met
+(load-point shifting, electric driving, regeneration) is the decision, not Fig. 18's
+saturation."""
+ENDURANCE_KMAX = 0.7
+"""The stint's largest throttle kmax: the thesis's eco driver's (T16), below the full
+scale at which Fig. 18 saturates both paths whatever the split."""
+ENDURANCE_PSD_KP = 2.0
+"""(24)'s SOC gain kP,psd for the stint, whose A-ECMS pulls toward a SOC reference that
+falls with the distance covered (:meth:`HEVLapEnv.aecms_soc_ref`). (24) integrates the SOC
+error every Δt; the default 20 (sized to pull one 50-s lap back within the lap) winds s up
+over a stint. Tuned on the task (0.2–5 on the reference track and random:1001–1003,
+thesis_neutral): 2.0."""
+ENDURANCE_SOC_TARGET_MARGIN = 0.01
+"""The stint's A-ECMS aims to end this far above the SOC floor [-]."""
+ENDURANCE_SOC_WINDOW = 0.05
+"""The stint fails (``soc_floor``) when the SOC falls this far below its initial value."""
+ENDURANCE_FAILURE_G = 2000.0
+"""Fuel [g] a failed stint is charged per unit of the distance it did not cover: more than
+the whole stint costs at any pace, so every finisher beats every failure."""
 
 OBS_NAMES = (
     "speed_m_s",
@@ -203,19 +231,20 @@ class HEVLapEnv(gym.Env):
         track: str | Track = "reference",
         control: str = "split",
         chassis: str = "mujoco",
-        objective: str = "thesis",
+        objective: str = "endurance",
         alpha: float = 1.0,
-        laps: int = 1,
+        laps: int | None = None,
         decision_dt: float = 0.1,
         inner_dt: float = 0.02,
         soc_init: float = 0.6,
         max_time_s: float | None = None,
+        pace_kmh: float | None = None,
         render_mode: str | None = None,
     ) -> None:
         self._init_kwargs = dict(
             vehicle=vehicle, track=track, control=control, chassis=chassis, objective=objective,
             alpha=alpha, laps=laps, decision_dt=decision_dt, inner_dt=inner_dt, soc_init=soc_init,
-            max_time_s=max_time_s, render_mode=render_mode,
+            max_time_s=max_time_s, pace_kmh=pace_kmh, render_mode=render_mode,
         )
         if control not in CONTROL_MODES:
             raise unknown_name_error("control mode", control, CONTROL_MODES)
@@ -225,7 +254,11 @@ class HEVLapEnv(gym.Env):
             raise unknown_name_error("objective", objective, OBJECTIVES)
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise unknown_name_error("render_mode", render_mode, self.metadata["render_modes"])
-        if not (isinstance(laps, (int, np.integer)) and 1 <= laps <= 100):
+        endurance = objective == "endurance"
+        track_obj = load_track(track)
+        if laps is None:
+            laps = max(1, round(ENDURANCE_STINT_KM * 1000.0 / track_obj.length_m)) if endurance else 1
+        if not (isinstance(laps, (int, np.integer)) and not isinstance(laps, bool) and 1 <= laps <= 100):
             raise ValueError(f"laps={laps!r} must be a whole number in [1, 100]")
         if not (isinstance(alpha, (int, float)) and math.isfinite(alpha) and alpha >= 0):
             raise ValueError(f"alpha={alpha!r} must be a finite number >= 0")
@@ -238,9 +271,19 @@ class HEVLapEnv(gym.Env):
             )
         if not (0.0 <= soc_init <= 1.0):
             raise ValueError(f"soc_init={soc_init!r} is out of range; allowed [0, 1]")
-        self.design = load_vehicle(vehicle, **{"battery.soc_init": float(soc_init)})
+        if pace_kmh is not None and not (isinstance(pace_kmh, (int, float)) and 0.0 < pace_kmh <= 400.0):
+            raise ValueError(f"pace_kmh={pace_kmh!r} is out of range; allowed (0, 400] km/h or None")
+        overrides: dict[str, Any] = {"battery.soc_init": float(soc_init)}
+        base = load_vehicle(vehicle)
+        if endurance:  # the stint's driver: eco throttle, the pace cap
+            overrides["driver.kmax"] = min(float(base.driver.kmax), ENDURANCE_KMAX)
+            overrides["driver.pace_kmh"] = float(pace_kmh if pace_kmh is not None else ENDURANCE_PACE_KMH)
+            overrides["psd.kp"] = ENDURANCE_PSD_KP
+        elif pace_kmh is not None:
+            overrides["driver.pace_kmh"] = float(pace_kmh)
+        self.design = load_vehicle(base, **overrides)
         self.vehicle = self.design.build()
-        self.track = load_track(track)
+        self.track = track_obj
         self.control = control
         self.chassis_kind = chassis
         self.objective = objective
@@ -251,6 +294,8 @@ class HEVLapEnv(gym.Env):
         self.n_inner = int(round(n_inner))
         self.soc_init = float(soc_init)
         self.max_time_s = float(max_time_s) if max_time_s is not None else 240.0 * self.laps
+        self.soc_floor = self.soc_init - ENDURANCE_SOC_WINDOW if endurance else -1.0
+        """The SOC below which the episode fails (``soc_floor``; -1: no floor)."""
         self.render_mode = render_mode
         self.obs_names = list(OBS_NAMES)
 
@@ -307,6 +352,7 @@ class HEVLapEnv(gym.Env):
             max_time_s=self.max_time_s,
             feed_forward_fraction=FF_FRAC,
             roadside_max_m=ROADSIDE_MAX_M,
+            soc_floor=self.soc_floor,
         )
         self._joint_driver: tuple[Any, Any, DriverTables] | None = None
         self._has_reset = False
@@ -386,7 +432,10 @@ class HEVLapEnv(gym.Env):
             self._cs_prev = (fuel_J, ec_J)
             terms["fuel"] = -fuel_g
             terms["electric_equivalent"] = -elec_g
-            if terminated or truncated:
+            if self.objective == "endurance":
+                if failed or truncated:
+                    terms["failure"] = -ENDURANCE_FAILURE_G * (1.0 - self.distance_m / self.total_distance_m)
+            elif terminated or truncated:
                 dsoc = float(pt[P_SOC]) - self.soc_init
                 terms["soc_terminal"] = -10.0 * abs(dsoc) * self.design.battery.energy_J / GASOLINE_LHV_J_KG * 1000.0
                 if failed or truncated:
@@ -498,9 +547,25 @@ class HEVLapEnv(gym.Env):
         the powertrain's, adapted every Δt by (24).
         """
         k = float(self._lap[kl.L_THROTTLE]) if throttle_pedal is None else float(throttle_pedal)
+        return self.powertrain.aecms(self.wheel_speed_rad_s(), k, self.decision_dt,
+                                     self.aecms_soc_ref())
+
+    def aecms_soc_ref(self) -> float:
+        """Return the SOC that (24) pulls toward: the design's SOCref, or on the endurance
+        task a reference that falls with the distance covered from SOC_init to
+        :data:`ENDURANCE_SOC_TARGET_MARGIN` above the floor at the stint's end (the
+        blended discharge a priced final SOC and a floor call for)."""
+        if self.objective != "endurance":
+            return float(self.design.psd.soc_ref)
+        progress = min(self.distance_m / self.total_distance_m, 1.0)
+        end = self.soc_floor + ENDURANCE_SOC_TARGET_MARGIN
+        return self.soc_init + (end - self.soc_init) * progress
+
+    def wheel_speed_rad_s(self) -> float:
+        """Return the driven (rear) wheels' mean speed [rad/s], ≥ 0, that the powertrain
+        reads in the next inner step."""
         r = self._readout
-        w_wheel = max(0.5 * (float(r[kl.R_W_RL]) + float(r[kl.R_W_RR])), 0.0)
-        return self.powertrain.aecms(w_wheel, k, self.decision_dt)
+        return max(0.5 * (float(r[kl.R_W_RL]) + float(r[kl.R_W_RR])), 0.0)
 
     @property
     def distance_m(self) -> float:
@@ -561,6 +626,8 @@ class HEVLapEnv(gym.Env):
         }
         if lap[kl.L_S] >= self.total_distance_m:
             info["lap_time_s"] = t
+        info["braking_time_fraction"] = lap[kl.L_BRAKING_S] / t if t > 0.0 else 0.0
+        info["pedal_reversals"] = int(lap[kl.L_PEDAL_REVERSALS])
         return info
 
     def _check_action(self, action) -> list[float]:

@@ -6,12 +6,17 @@ max(3 m, tla·v) ahead, and the kinematic feed-forward fR,sc = −L·κ/(steerin
 rack Δrp is + for a right turn (§14.2); the value returned is unclipped (the chassis
 clips it to the rack limit, the lap fails beyond it).
 
-Pedal (11)–(16): Lstop = v²/(2·F/m) (12) with F the smaller of Fb,max and Flong,MAX;
-Lsecu = (1 + ksecu·(1 + kturn/Rturn))·Lstop (13); while the roadside straight ahead Lrs is
-beyond Lsecu the throttle ramps by ka·Δt up to kmax (14)(16a); inside it, a car faster
-than vturn = min(kv·Rturn, sqrt(agrip·Rturn)) (15) brakes with the constant deceleration
-(vx² − vturn²)/(2·Lrs) that reaches vturn within Lrs (16b), never asking for more than the
-grip (docs/deviations.md).
+Pedal (11)–(16), a driver that races: vturn (15) is kv·Rturn under the tyres' lateral grip
+(a smooth cap, so kv acts on every corner); the brake point is where the roadside straight
+ahead Lrs comes within the distance (16) needs to slow from vx to vturn at the full
+deceleration a = min(Fb,max, Flong,MAX)/m of (12), plus the security distance (13) at the
+turn's speed, Lsecu(vturn) = (1 + ksecu·(1 + kturn/Rturn))·vturn²/(2a). From the brake
+point the driver brakes decisively, with the constant deceleration that reaches vturn with
+Lsecu(vturn) left (16b) (a at the brake point, never more than the grip), and holds the brake until vx ≤
+vturn; he presses the throttle again only below the braking envelope (no brake/throttle
+chatter). The throttle ramps by ka·Δt up to kmax (14)(16a), eased by a speed governor as
+vx nears the envelope or the driver's pace cap (an endurance stint's target speed;
+none for the thesis driver). docs/deviations/lap.md gives the reasons.
 
 Every kernel reads a :class:`DriverTables` (built by :func:`driver_tables` from a
 ``hev_gym.driver.PedalController`` and ``SteeringController``) and the driver's memory,
@@ -31,9 +36,10 @@ from hev_gym.kernels.jit import jit
 if TYPE_CHECKING:
     from hev_gym.driver import PedalController, SteeringController
 
-PEDAL_STATE = ("throttle",)
-"""The pedal controller's memory, in index order: the throttle k of the ramp (14)."""
-(PEDAL_THROTTLE,) = range(len(PEDAL_STATE))
+PEDAL_STATE = ("throttle", "braking")
+"""The pedal controller's memory, in index order: the throttle k of the ramp (14), and 1.0
+while the driver brakes for a turn (from the brake point until vx ≤ vturn), else 0.0."""
+PEDAL_THROTTLE, PEDAL_BRAKING = range(len(PEDAL_STATE))
 N_PEDAL_STATE = len(PEDAL_STATE)
 
 STEER_STATE = ("integral_m_s", "prev_lateral_m", "prev_heading_rad", "has_prev")
@@ -51,6 +57,14 @@ MIN_ROADSIDE_M = 0.5
 
 MIN_TURN_RADIUS_M = 1e-3
 """(13) divides by Rturn; tighter turns count as this radius [m]."""
+
+GOVERNOR_BAND_M_S = 1.0
+"""The throttle reaches kmax this far [m/s] below the governor's target speed (the braking
+envelope or the pace cap) and falls linearly to 0 at the target."""
+
+BRAKE_ENTRY_M_S = 0.25
+"""The driver starts braking only once vx is this far [m/s] above the braking envelope:
+the hysteresis that keeps the governor's coasting from flicking the brake on and off."""
 
 
 class DriverTables(NamedTuple):
@@ -77,6 +91,8 @@ class DriverTables(NamedTuple):
     """1.0 when vturn is capped by ``lateral_grip_m_s2`` (15), 0.0 when not."""
     lateral_grip_m_s2: float
     """agrip [m/s²]: the lateral acceleration vturn never exceeds (15)."""
+    speed_cap_m_s: float
+    """The driver's pace cap [m/s] (inf: none, the thesis driver)."""
     # steering (10): SteeringGains and the chassis
     lateral_kp_m_per_m: float
     lateral_ki_m_per_m_s: float
@@ -97,8 +113,8 @@ class DriverTables(NamedTuple):
     """|Δrp| limit [m] (7.5 cm, §4.2)."""
 
 
-_PEDAL_FIELDS = DriverTables._fields[:10]
-_STEER_FIELDS = DriverTables._fields[10:]
+_PEDAL_FIELDS = DriverTables._fields[:11]
+_STEER_FIELDS = DriverTables._fields[11:]
 
 
 def driver_tables(pedal: PedalController | None, steering: SteeringController | None) -> DriverTables:
@@ -124,6 +140,7 @@ def driver_tables(pedal: PedalController | None, steering: SteeringController | 
             "grip_force_N": float(pedal.grip_force_N),
             "lateral_grip_capped": 0.0 if grip is None else 1.0,
             "lateral_grip_m_s2": 0.0 if grip is None else float(grip),
+            "speed_cap_m_s": float(d.pace_kmh) / 3.6,
         }
     if steering is None:
         s = dict.fromkeys(_STEER_FIELDS, nan)
@@ -158,63 +175,107 @@ def join_driver_tables(pedal: DriverTables, steering: DriverTables) -> DriverTab
 def pedal_reset(state: np.ndarray) -> None:
     """Release both pedals: the throttle ramp starts again from 0."""
     state[PEDAL_THROTTLE] = 0.0
+    state[PEDAL_BRAKING] = 0.0
+
+
+@jit
+def deceleration_m_s2(dt_tab: DriverTables) -> float:
+    """Return the driver's full deceleration min(Fb,max, Flong,MAX)/m of (12) [m/s²]."""
+    return min(dt_tab.max_brake_force_N, dt_tab.grip_force_N) / dt_tab.mass_kg
 
 
 @jit
 def stopping_distance_m(dt_tab: DriverTables, speed_m_s: float) -> float:
     """Return Lstop of (12): v²/(2·F/m) with F the smaller of Fb,max and Flong,MAX [m]."""
-    force = min(dt_tab.max_brake_force_N, dt_tab.grip_force_N)
-    return speed_m_s * speed_m_s / (2.0 * force / dt_tab.mass_kg)
+    return speed_m_s * speed_m_s / (2.0 * deceleration_m_s2(dt_tab))
+
+
+@jit
+def security_factor(dt_tab: DriverTables, turn_radius_m: float) -> float:
+    """Return the reserve factor of (13), ksecu·(1 + kturn/Rturn) [-]."""
+    r = max(turn_radius_m, MIN_TURN_RADIUS_M)
+    return dt_tab.ksecu * (1.0 + dt_tab.kturn_m / r)
 
 
 @jit
 def security_distance_m(dt_tab: DriverTables, speed_m_s: float, turn_radius_m: float) -> float:
     """Return Lsecu of (13): (1 + ksecu·(1 + kturn/Rturn))·Lstop [m]."""
-    r = max(turn_radius_m, MIN_TURN_RADIUS_M)
-    return (1.0 + dt_tab.ksecu * (1.0 + dt_tab.kturn_m / r)) * stopping_distance_m(dt_tab, speed_m_s)
+    return (1.0 + security_factor(dt_tab, turn_radius_m)) * stopping_distance_m(dt_tab, speed_m_s)
 
 
 @jit
 def turn_speed_m_s(dt_tab: DriverTables, turn_radius_m: float) -> float:
-    """Return vturn of (15), kv·Rturn, capped by the tyres' lateral grip [m/s].
+    """Return vturn of (15), kv·Rturn, capped smoothly by the tyres' lateral grip [m/s].
 
     kv·Rturn asks for a lateral acceleration kv²·Rturn that grows with the radius; a driver
-    who knows his car never asks for more than agrip: vturn = min(kv·R, sqrt(agrip·R)).
+    who knows his car never asks for more than agrip, i.e. v_grip = sqrt(agrip·R). The two
+    combine as a smooth minimum, 1/vturn⁴ = 1/(kv·R)⁴ + 1/v_grip⁴: vturn → kv·R where
+    kv·R is well below v_grip and → v_grip where it is well above, and kv still moves the
+    corner speed where the two are close (a hard min() made kv irrelevant wherever
+    kv²·R > agrip, i.e. on every turn wider than a few metres at the thesis's kv).
     """
-    v = dt_tab.kv_per_s * turn_radius_m  # (15)
-    if dt_tab.lateral_grip_capped != 0.0:
-        v = min(v, math.sqrt(dt_tab.lateral_grip_m_s2 * max(turn_radius_m, 0.0)))
+    r = max(turn_radius_m, 0.0)
+    v = dt_tab.kv_per_s * r  # (15)
+    if dt_tab.lateral_grip_capped != 0.0 and r > 0.0:
+        q = dt_tab.kv_per_s * dt_tab.kv_per_s * r / dt_tab.lateral_grip_m_s2  # (kv·R / v_grip)²
+        v = v / (1.0 + q * q) ** 0.25
     return v
+
+
+@jit
+def braking_envelope_m_s(dt_tab: DriverTables, roadside_m: float, turn_radius_m: float,
+                         v_turn: float) -> float:
+    """Return the highest speed [m/s] from which full braking (12) still reaches vturn with
+    the security distance (13) at vturn, Lsecu(vturn), left before the roadside Lrs
+    straight ahead: the brake point is where vx exceeds it."""
+    a = deceleration_m_s2(dt_tab)
+    room = roadside_m - security_distance_m(dt_tab, v_turn, turn_radius_m)
+    room = room if room > 0.0 else 0.0
+    return math.sqrt(v_turn * v_turn + 2.0 * a * room)
+
+
+@jit
+def governed_throttle(dt_tab: DriverTables, pedal_state: np.ndarray, speed_m_s: float,
+                      target_m_s: float, dt_s: float) -> float:
+    """Return the throttle of the ramp (14) (ka·Δt per step up to kmax), eased linearly to 0
+    over :data:`GOVERNOR_BAND_M_S` below ``target_m_s``; updates the ramp's memory."""
+    room = (target_m_s - speed_m_s) / GOVERNOR_BAND_M_S
+    room = 0.0 if room < 0.0 else (1.0 if room > 1.0 else room)
+    k = min(pedal_state[PEDAL_THROTTLE] + dt_tab.ka_per_s * dt_s, dt_tab.kmax * room)
+    pedal_state[PEDAL_THROTTLE] = k
+    return k
 
 
 @jit
 def pedals(dt_tab: DriverTables, pedal_state: np.ndarray, speed_m_s: float, roadside_m: float,
            turn_radius_m: float, dt_s: float) -> tuple[float, float]:
-    """Return (throttle k, brake kb) for this step by (14)–(16); updates ``pedal_state``.
+    """Return (throttle k, brake kb) for this step by (12)–(16); updates ``pedal_state``.
 
     Args:
         speed_m_s: vx >= 0 [m/s]; roadside_m: Lrs, the roadside straight ahead [m];
         turn_radius_m: Rturn of the next turn [m]; dt_s: the step [s].
     """
-    accelerate = True
-    kb = 0.0
-    if roadside_m <= security_distance_m(dt_tab, speed_m_s, turn_radius_m):
-        v_turn = turn_speed_m_s(dt_tab, turn_radius_m)  # (15)
-        if speed_m_s > v_turn:  # (16b)
-            accelerate = False
-            lrs = max(roadside_m, MIN_ROADSIDE_M)
-            # (16b) prints m·(vx − vturn)²/(2·Lrs); that under-brakes by the factor
-            # (vx + vturn)/(vx − vturn). The constant deceleration that reaches vturn
-            # within Lrs is (vx² − vturn²)/(2·Lrs) (docs/deviations.md).
-            kb = (dt_tab.mass_kg * (speed_m_s * speed_m_s - v_turn * v_turn) / (2.0 * lrs)
-                  / dt_tab.max_brake_force_N)
-            kb = min(max(kb, 0.0), dt_tab.grip_force_N / dt_tab.max_brake_force_N, 1.0)
-    if accelerate:  # (14), (16a): ramp k by ka·Δt up to kmax
-        pedal_state[PEDAL_THROTTLE] = min(pedal_state[PEDAL_THROTTLE] + dt_tab.ka_per_s * dt_s,
-                                          dt_tab.kmax)
-    else:
+    v = speed_m_s
+    v_turn = turn_speed_m_s(dt_tab, turn_radius_m)  # (15)
+    envelope = braking_envelope_m_s(dt_tab, roadside_m, turn_radius_m, v_turn)
+    braking = pedal_state[PEDAL_BRAKING] != 0.0
+    if braking and v <= v_turn:  # the turn's speed is reached: off the brake
+        braking = False
+    elif not braking and v > v_turn and v > envelope + BRAKE_ENTRY_M_S:  # the brake point
+        braking = True
+    if braking:  # (16b): the constant deceleration that reaches vturn with Lsecu(vturn) left
+        room = roadside_m - security_distance_m(dt_tab, v_turn, turn_radius_m)
+        if room < MIN_ROADSIDE_M:  # already inside the reserve (the turn tightens ahead):
+            room = max(roadside_m, MIN_ROADSIDE_M)  # (16b) over the whole of Lrs
+        kb = dt_tab.mass_kg * (v * v - v_turn * v_turn) / (2.0 * room) / dt_tab.max_brake_force_N
+        kb = min(max(kb, 0.0), dt_tab.grip_force_N / dt_tab.max_brake_force_N, 1.0)
+        pedal_state[PEDAL_BRAKING] = 1.0
         pedal_state[PEDAL_THROTTLE] = 0.0
-    return pedal_state[PEDAL_THROTTLE], kb
+        return 0.0, kb
+    pedal_state[PEDAL_BRAKING] = 0.0
+    # (14), (16a): the ramp, governed below the envelope and the pace cap
+    target = envelope if envelope < dt_tab.speed_cap_m_s else dt_tab.speed_cap_m_s
+    return governed_throttle(dt_tab, pedal_state, v, target, dt_s), 0.0
 
 
 # --------------------------------------------------------------------------- steering (10)

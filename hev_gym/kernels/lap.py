@@ -42,7 +42,8 @@ if TYPE_CHECKING:
     from hev_gym.kernels.tables import PowertrainTables
     from hev_gym.kernels.track import TrackTables
 
-FAILURES = ("lane_departure", "rack_limit", "etm_overtemp", "too_slow", "instability", "fuel_empty")
+FAILURES = ("lane_departure", "rack_limit", "etm_overtemp", "too_slow", "instability", "fuel_empty",
+            "soc_floor")
 """Failure names of Part II §3.5; the lap row stores index + 1 (0: none)."""
 
 LAP_STATE = (
@@ -64,15 +65,19 @@ LAP_STATE = (
     "curvature_per_m",
     "turn_radius_m",
     "roadside_m",
+    "braking_s",
+    "pedal_reversals",
+    "pedal_sign",
 )
 """The lap's memory: clock, distance along the centreline, whether the car has passed
 20 km/h, the failure code, the regenerated energy, the last acceleration; the last inner
 step's pedals, split, motor temperatures, ESP flag and rack demand; the geometry the driver
-reads next."""
+reads next; the time spent braking, the pedal's reversals (sign changes of throttle − brake,
+standstill ignored) and its last nonzero sign."""
 (
     L_T, L_S, L_ARMED, L_FAILURE, L_REGEN, L_ACCEL, L_THROTTLE, L_BRAKE, L_SPLIT, L_WINDING,
     L_MAGNET, L_ESP, L_RACK, L_LATERAL, L_HEADING_ERROR, L_CURVATURE, L_TURN_RADIUS,
-    L_ROADSIDE,
+    L_ROADSIDE, L_BRAKING_S, L_PEDAL_REVERSALS, L_PEDAL_SIGN,
 ) = range(len(LAP_STATE))
 N_LAP_STATE = len(LAP_STATE)
 
@@ -105,6 +110,8 @@ class LapTables(NamedTuple):
     feed_forward_fraction: float
     """(10)'s curvature feed-forward is read this fraction of the look-ahead ahead."""
     roadside_max_m: float
+    soc_floor: float
+    """The episode fails below this SOC (the endurance task's window; -1: none)."""
 
 
 @jit
@@ -200,6 +207,13 @@ def before_chassis(
     L[L_THROTTLE] = k
     L[L_BRAKE] = kb
     L[L_SPLIT] = split
+    sign = -1.0 if kb > 0.0 else (1.0 if k > 0.0 else 0.0)
+    if sign != 0.0:
+        if L[L_PEDAL_SIGN] != 0.0 and sign != L[L_PEDAL_SIGN]:
+            L[L_PEDAL_REVERSALS] += 1.0
+        L[L_PEDAL_SIGN] = sign
+    if kb > 0.0:
+        L[L_BRAKING_S] += dt
     L[L_ESP] = 1.0 if active else 0.0
     L[L_RACK] = rack
 
@@ -237,6 +251,8 @@ def after_chassis(
         fail = 4
     elif P[pk.P_FUEL_USED] >= lc.fuel_capacity_kg:
         fail = 6
+    elif P[pk.P_SOC] < lc.soc_floor:
+        fail = 7
     if fail:
         L[L_FAILURE] = fail
     return L[L_FAILURE] > 0.0 or done or L[L_T] >= lc.max_time_s - 1e-9

@@ -8,12 +8,14 @@ import pytest
 
 import hev_gym  # noqa: F401
 from agents.aecms import AECMSPolicy
-from agents.ecms import ECMSPolicy, split_inputs, tune_equivalence_factor
+from agents.ecms import ECMSPolicy, split_inputs, tune_ecms_for_task, tune_equivalence_factor
 from agents.rule_based import RuleBasedPolicy, best_bsfc_torque_line
 from hev_gym.evaluate import run_episode
 
 
 def make(**kw):
+    """One lap of the thesis task, split control, point chassis."""
+    kw.setdefault("objective", "thesis")
     return gym.make("HEVLap-v0", chassis="point", control="split", **kw)
 
 
@@ -23,6 +25,21 @@ def test_every_baseline_finishes_a_lap(policy):
     row, trace = run_episode(env, policy(env), seed=0)
     assert row["completed"], row["failure"]
     assert np.all(trace["soc"] >= 0.2 - 1e-9)
+
+
+def tuned_ecms(env):
+    s, _ = tune_ecms_for_task(lambda: make(objective="endurance"))
+    return ECMSPolicy(env, s)
+
+
+@pytest.mark.parametrize("policy", [AECMSPolicy, tuned_ecms, RuleBasedPolicy],
+                         ids=["aecms", "ecms_tuned", "rule"])
+def test_every_baseline_finishes_the_endurance_stint_inside_its_window(policy):
+    env = make(objective="endurance")
+    row, trace = run_episode(env, policy(env), seed=0)
+    assert row["completed"], row["failure"]
+    assert row["distance_m"] >= 19_000.0  # a 20-km stint: 22 laps of the reference track
+    assert np.all(trace["soc"] >= env.unwrapped.soc_floor)
 
 
 def test_ecms_equivalence_factor_moves_the_split():

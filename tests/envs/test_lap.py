@@ -20,7 +20,10 @@ from hev_gym.vehicle import BUNDLED_VEHICLES
 
 
 def make(**kw):
+    """HEVLap-v0 on the point chassis, one lap of the thesis task (the endurance task, the
+    default, has its own tests in test_lap_tasks.py)."""
     kw.setdefault("chassis", "point")
+    kw.setdefault("objective", "thesis")
     return gym.make("HEVLap-v0", **kw)
 
 
