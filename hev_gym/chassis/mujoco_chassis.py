@@ -64,6 +64,8 @@ from hev_gym.kernels import chassis as kernel
 from hev_gym.kernels.chassis import (
     M_AX,
     M_MOVED,
+    MUJOCO_AUDIT,
+    MUJOCO_AUDIT_NAMES,
     MUJOCO_OUT,
     MUJOCO_OUT_SIZE,
     MUJOCO_STATE_SIZE,
@@ -152,6 +154,7 @@ class MujocoChassis(Chassis):
         self._susp_v = [int(m.jnt_dofadr[jid(f"susp_{n}")]) for n in CORNER_NAMES]
         self._spin_v = [int(m.jnt_dofadr[jid(f"spin_{n}")]) for n in CORNER_NAMES]
         self._steer_q = [int(m.jnt_qposadr[jid(f"steer_{n}")]) for n in CORNER_NAMES[:2]]
+        self._steer_v = [int(m.jnt_dofadr[jid(f"steer_{n}")]) for n in CORNER_NAMES[:2]]
         self._unsprung_total_kg = float(sum(self.layout.unsprung_mass_kg))
         self._sprung_inertia0 = np.array(m.body_inertia[self._chassis_body])
         self._sprung_mass0 = float(m.body_mass[self._chassis_body])
@@ -176,6 +179,10 @@ class MujocoChassis(Chassis):
             steer_qpos=np.array(self._steer_q, dtype=np.int64),
             wheel_body=np.array(self._wheel_body, dtype=np.int64),
             chassis_body=int(self._chassis_body),
+            chassis_com_m=np.array(m.body_ipos[self._chassis_body], dtype=float),
+            steer_dof=np.array(self._steer_v, dtype=np.int64),
+            susp_damping_N_s_m=np.array(m.dof_damping[self._susp_v], dtype=float),
+            steer_damping_Nm_s_rad=float(options.steer_damping_Nm_s_rad),
         )
         """The kernel's :class:`~hev_gym.kernels.chassis.MujocoTables`."""
         self._acc = np.zeros(MUJOCO_OUT_SIZE)  # energies, then loads and slips per wheel
@@ -244,10 +251,11 @@ class MujocoChassis(Chassis):
         """Return what a compiled loop passes to :func:`hev_gym.kernels.chassis.mujoco_substeps`
         for this chassis: (mj_step, model and data addresses, qpos, qvel, ctrl,
         xfrc_applied, qfrc_applied, the warning counters and their last values, the
-        energy and measurement row)."""
+        energy and measurement row, qfrc_actuator, qfrc_constraint)."""
         m, d = self.model, self.data
         return (_MJ_STEP, m._address, d._address, d.qpos, d.qvel, d.ctrl, d.xfrc_applied,
-                d.qfrc_applied, d.warning.number, self._warnings0, self._acc)
+                d.qfrc_applied, d.warning.number, self._warnings0, self._acc,
+                d.qfrc_actuator, d.qfrc_constraint)
 
     def adopt(self, rack_m: float, code: int, t0_s: float, physics_steps: int) -> None:
         """Take over the state a compiled loop stepped in the mjData itself: the rack it
@@ -310,7 +318,7 @@ class MujocoChassis(Chassis):
         return _substeps_kernel(_MJ_STEP, m._address, d._address, self.tables, d.qpos, d.qvel,
                                 d.xfrc_applied, d.qfrc_applied, d.warning.number,
                                 self._warnings0, drive, brake, n, self._acc, self._yaw_ref,
-                                self._readout)
+                                self._readout, d.qfrc_actuator, d.qfrc_constraint)
 
     def _check_health(self, t0: float, n: int, code: int) -> None:
         d = self.data
@@ -375,3 +383,41 @@ class MujocoChassis(Chassis):
         out["potential_J"] = float(self.data.energy[0])
         out["kinetic_J"] = float(self.data.energy[1])
         return out
+
+    def __getstate__(self) -> dict[str, object]:
+        """Return the chassis's state for copies and pickles: everything but the scratch
+        mjData of :meth:`stored_energy_J` (a copy makes its own)."""
+        state = dict(self.__dict__)
+        state.pop("_energy_data", None)
+        return state
+
+    @property
+    def audit_J(self) -> dict[str, float]:
+        """Return the energy audit's chassis side since ``reset`` [J], booked at each physics
+        step's mean velocities (``kernels.chassis.mujoco_audit_power``), and ``stored_J``,
+        the model's mechanical energy now (:meth:`stored_energy_J`).
+
+        ``drive_J`` (the drive torques' work) = the change of ``stored_J`` + every other
+        entry, up to MuJoCo's integration error (its mass matrix and gravity moving with
+        the configuration within a step; < 1e-8 of the drive work over a lap).
+        """
+        out = {k[len("audit_"):]: v for k, v in
+               zip(MUJOCO_AUDIT_NAMES, self._acc[MUJOCO_AUDIT].tolist(), strict=True)}
+        out["stored_J"] = self.stored_energy_J()
+        return out
+
+    def stored_energy_J(self) -> float:
+        """Return the model's mechanical energy now [J]: MuJoCo's kinetic energy ½vᵀM(q)v
+        (every body, the wheels' spin and their armature included) + its potential energy
+        (gravity and the suspension springs), evaluated on a scratch copy of the state so
+        that the chassis's own mjData is untouched."""
+        m = self.model
+        d = self.__dict__.get("_energy_data")
+        if d is None:
+            d = self._energy_data = mujoco.MjData(m)
+        d.qpos[:] = self.data.qpos
+        d.qvel[:] = self.data.qvel
+        mujoco.mj_fwdPosition(m, d)
+        mujoco.mj_energyPos(m, d)
+        mujoco.mj_energyVel(m, d)
+        return float(d.energy[0] + d.energy[1])

@@ -70,6 +70,7 @@ from hev_gym.kernels.chassis import (
     P_SLIP,
     P_WF,
     P_WR,
+    POINT_AUDIT,
     POINT_STATE,
     PointTables,
 )
@@ -188,6 +189,26 @@ class PointChassis(Chassis):
             + 0.5 * pt.axle_inertia_rear_kg_m2 * w_r**2
         )
         return out
+
+    @property
+    def audit_J(self) -> dict[str, float]:
+        """Return the energy audit's chassis side since ``reset`` [J], booked at each physics
+        step's mean velocities (``kernels.chassis.point_step``), and ``stored_J``, the
+        kinetic energy now (:meth:`stored_energy_J`).
+
+        ``drive_J`` (the drive torques' work) = the change of ``stored_J`` + ``brake_J`` +
+        ``rolling_J`` + ``slip_longitudinal_J`` + ``slip_lateral_J`` + ``aero_J`` +
+        ``torque_split_J`` + ``frame_J``, to float rounding.
+        """
+        names = POINT_STATE[POINT_AUDIT]
+        out = {k[len("audit_"):]: v for k, v in
+               zip(names, self.flat_state[POINT_AUDIT].tolist(), strict=True)}
+        out["stored_J"] = self.stored_energy_J()
+        return out
+
+    def stored_energy_J(self) -> float:
+        """Return the kinetic energy now [J]: ½m(vx² + vy²) + ½Iz·r² + Σ½Jaxle·ωaxle²."""
+        return self.energy_J["kinetic_J"]
 
     # ------------------------------------------------------------------ internals
 

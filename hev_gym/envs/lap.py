@@ -30,12 +30,14 @@ from hev_gym.kernels.powertrain import (
     N_FLOWS,
     P_E_EC,
     P_E_FUEL,
+    P_E_LOSS_ICE,
+    P_E_WHEEL,
     P_FUEL_USED,
     P_GEAR,
     P_SOC,
 )
 from hev_gym.objective import FO_SCALE_S_PER_SQRT_J, failure_objective, lap_objective
-from hev_gym.powertrain import FlowRow, Powertrain
+from hev_gym.powertrain import LOSS_NAMES, FlowRow, Powertrain
 from hev_gym.tracks import Track, load_track
 from hev_gym.vehicle import VehicleDesign, load_vehicle
 
@@ -75,6 +77,46 @@ OBS_NAMES = (
 _OBS_SCALE = np.array(
     [1 / 50, 1 / 10, 1, 1, 1, 1, 1 / 6, 1, 1, 1, 1, 1, 10, 10, 10, 1 / 300, 1, 1], dtype=np.float64
 )
+
+CHASSIS_LOSSES = ("friction_brakes", "rolling", "drag", "driveline_coupling")
+"""The chassis losses of HEVCycle-v0's audit, also in the lap's (``loss_<name>_J``)."""
+AUDIT_EXTRA_LOSSES = (
+    "tyre_slip_longitudinal",
+    "tyre_slip_lateral",
+    "tyre_radial",
+    "suspension",
+    "steering",
+    "torque_split",
+    "integration",
+    "step_coupling",
+)
+"""The lap audit's losses beyond HEVCycle-v0's (``loss_<name>_J``; the env docstring's Info)."""
+CHASSIS_SIDE_LOSSES = CHASSIS_LOSSES + tuple(k for k in AUDIT_EXTRA_LOSSES if k != "step_coupling")
+"""The losses the chassis books (``step_coupling`` links the powertrain's side to them)."""
+_AUDIT_TERMS = {
+    "point": {
+        "friction_brakes": ("brake_J",),
+        "rolling": ("rolling_J",),
+        "drag": ("aero_J",),
+        "tyre_slip_longitudinal": ("slip_longitudinal_J",),
+        "tyre_slip_lateral": ("slip_lateral_J",),
+        "torque_split": ("torque_split_J",),
+        "integration": ("frame_J",),
+    },
+    "mujoco": {
+        "friction_brakes": ("brake_J",),
+        "rolling": ("rolling_J",),
+        "drag": ("aero_J",),
+        "tyre_slip_longitudinal": ("slip_longitudinal_J",),
+        "tyre_slip_lateral": ("slip_lateral_J",),
+        "tyre_radial": ("tyre_radial_J",),
+        "suspension": ("damper_J", "antiroll_J", "limits_J"),
+        "steering": ("steering_J",),
+        "torque_split": ("torque_split_J",),
+    },
+}
+"""Per chassis: each chassis-side audit loss and the entries of the chassis's ``audit_J``
+it sums (a loss not listed is 0.0 on that chassis)."""
 
 
 def _lap_property(index: int, doc: str, kind: type = float) -> property:
@@ -157,7 +199,10 @@ class HEVLapEnv(gym.Env):
     ``terminated`` when the laps are done or on failure (``info["failure"]`` in
     lane_departure, rack_limit, etm_overtemp, too_slow, instability, fuel_empty);
     ``truncated`` at ``max_time_s``; an unfinished lap is scored like a failed one (the
-    failure term of the reward), so standing still never beats finishing.
+    failure term of the reward), so standing still never beats finishing. At the end
+    ``info["energy_audit"]`` holds fuel + electrochemical = kinetic change + named losses
+    (powertrain, brakes, tyres, aero, suspension, ...) and its ``relative_error``
+    (float rounding on the point chassis, < 1e-8 on MuJoCo).
 
     ## Info
 
@@ -168,6 +213,37 @@ class HEVLapEnv(gym.Env):
     the car's position ``x_m``, ``y_m`` [m], ``accel_m_s2``, and the step's
     ``throttle_pedal``, ``brake_pedal`` and ``split``. On the step that finishes the laps,
     ``lap_time_s`` [s]. ``docs/envs.md`` lists each key with its type.
+
+    On the step that ends the episode (terminated or truncated), ``energy_audit``: the
+    energies since reset [J] (``env.unwrapped.energy_audit()`` returns them at any time),
+    with HEVCycle-v0's keys and the lap's extra losses; a loss with no meaning on a
+    chassis is 0.0 there. fuel_J + electrochemical_J = kinetic_change_J + losses_J, the
+    sum of every ``loss_*_J``. The chassis books its side in its compiled physics steps,
+    each force at the step's mean velocities, so that the work closes the change of the
+    kinetic energy exactly:
+
+    | key | energy |
+    |---|---|
+    | `fuel_J`, `electrochemical_J` | LHV·∫ṁφ dt and ∫P_ec dt (19), the powertrain's booking |
+    | `wheel_J` | ∫Caxle·ω dt, the powertrain's output at each inner step's start speed |
+    | `chassis_drive_J` | the drive torques' work on the chassis: Caxle × the axle's mean spin over each physics step |
+    | `kinetic_change_J` | the change of what the chassis stores. Point: ½m(vx² + vy²) + ½Iz·r² + Σ½Jaxle·ω². MuJoCo: its kinetic energy (every body, the wheels' spin and the driveline armature) + potential energy (gravity, suspension springs) |
+    | `loss_ice_J` … `loss_battery_J` | the powertrain's losses (as HEVCycle-v0's) |
+    | `loss_friction_brakes_J` | the friction brakes, the ESP's single-wheel braking (32)(33) included |
+    | `loss_rolling_J` | rolling resistance (9) |
+    | `loss_drag_J` | aero (96)–(99): drag and side force (MuJoCo: with the lift and pitch moment) |
+    | `loss_driveline_coupling_J` | 0.0 (HEVCycle-v0's driveline-inertia jumps; here the driveline inertia turns with the wheels) |
+    | `loss_tyre_slip_longitudinal_J`, `loss_tyre_slip_lateral_J` | Fx and Fy × the slip velocity of the contact point (MuJoCo: the aligning moment's work with the lateral) |
+    | `loss_tyre_radial_J` | MuJoCo: the work into the tyres' radial spring-dampers (18) (their damping and the change of their spring energy); point 0.0 |
+    | `loss_suspension_J` | MuJoCo: the dampers, the anti-roll bars (the change of their spring energy) and the travel stops; point 0.0 |
+    | `loss_steering_J` | MuJoCo: −the steering servos' work on the knuckles (their damping included); point 0.0 |
+    | `loss_torque_split_J` | −the work of the left/right drive torque difference across the wheels' speed difference; < 0 with the vectoring differential (91)(92), which gives the faster wheel power no component pays for. Point: −the work of the yaw moment of the left/right force difference, the ESP's single-wheel braking's included |
+    | `loss_integration_J` | point: the work of the Euler step's explicit rotating-frame terms (→ 0 with the physics step); MuJoCo 0.0 |
+    | `loss_step_coupling_J` | `wheel_J` − `chassis_drive_J`: the powertrain is read at each inner step's start speed, the wheels turn faster (drive) or slower (regeneration) within it; not a physical loss, < 0, → 0 with `inner_dt` (−0.1 % of the input energy at 0.02 s) |
+    | `losses_J` | the sum of the `loss_*_J` |
+    | `relative_error` | (fuel + electrochemical − kinetic change − losses) / (abs(fuel) + abs(electrochemical)): float rounding on the point chassis, MuJoCo's integration error (its mass matrix and gravity moving within a step, ~2e-9) on MuJoCo |
+    | `powertrain_relative_error` | (fuel + electrochemical − wheel − the powertrain's losses) / the same: float rounding |
+    | `chassis_relative_error` | (chassis drive − kinetic change − the chassis's losses) / (abs(drive) + Σ abs(loss) + abs(kinetic change)) |
 
     ## Arguments
 
@@ -327,6 +403,7 @@ class HEVLapEnv(gym.Env):
         self.steering.reset()
         self._lap[:] = 0.0
         self._lap[kl.L_WINDING] = self._lap[kl.L_MAGNET] = 27.0
+        self._lap[kl.L_CHASSIS_ENERGY_START] = self.chassis.stored_energy_J()
         self._has_flows = False
         self.fo = 0.0
         self.energy_prev_J = 0.0
@@ -395,6 +472,8 @@ class HEVLapEnv(gym.Env):
         reward = float(sum(terms.values()))
         self.done = terminated or truncated
         info = self._info(terms)
+        if self.done:
+            info["energy_audit"] = self.energy_audit()
         if self.render_mode == "human":
             self.render()
         return self._obs(), reward, terminated, truncated, info
@@ -501,6 +580,45 @@ class HEVLapEnv(gym.Env):
         r = self._readout
         w_wheel = max(0.5 * (float(r[kl.R_W_RL]) + float(r[kl.R_W_RR])), 0.0)
         return self.powertrain.aecms(w_wheel, k, self.decision_dt)
+
+    def energy_audit(self) -> dict[str, float]:
+        """Return the energy audit of the episode so far [J] (``info["energy_audit"]`` at its
+        end; the keys are described in the Info section of the class docstring).
+
+        fuel + electrochemical = kinetic change + ``losses_J`` (the powertrain's losses, the
+        chassis's and ``loss_step_coupling_J``, the link between them); the powertrain's side
+        is ``hev_gym.kernels.powertrain.account``'s booking, the chassis's its own
+        ``audit_J`` (booked in the compiled physics steps).
+        """
+        pt = self.powertrain.state.values
+        fuel, ec, wheel = float(pt[P_E_FUEL]), float(pt[P_E_EC]), float(pt[P_E_WHEEL])
+        pt_losses = {k: float(pt[P_E_LOSS_ICE + j]) for j, k in enumerate(LOSS_NAMES)}
+        booked = self.chassis.audit_J
+        drive = booked["drive_J"]
+        kinetic = booked["stored_J"] - float(self._lap[kl.L_CHASSIS_ENERGY_START])
+        terms = _AUDIT_TERMS[self.chassis_kind]
+        chassis = {k: float(sum((booked[e] for e in terms.get(k, ())), 0.0))
+                   for k in CHASSIS_SIDE_LOSSES}
+        chassis_sum = sum(chassis.values())
+        coupling = wheel - drive
+        pt_sum = sum(pt_losses.values())
+        losses = pt_sum + chassis_sum + coupling
+        scale = max(abs(fuel) + abs(ec), 1e-9)
+        drive_scale = max(abs(drive) + sum(abs(v) for v in chassis.values()) + abs(kinetic), 1e-9)
+        return {
+            "fuel_J": fuel,
+            "electrochemical_J": ec,
+            "wheel_J": wheel,
+            "chassis_drive_J": drive,
+            "kinetic_change_J": kinetic,
+            **{f"loss_{k}_J": v for k, v in pt_losses.items()},
+            **{f"loss_{k}_J": v for k, v in chassis.items()},
+            "loss_step_coupling_J": coupling,
+            "losses_J": losses,
+            "relative_error": (fuel + ec - kinetic - losses) / scale,
+            "powertrain_relative_error": (fuel + ec - wheel - pt_sum) / scale,
+            "chassis_relative_error": (drive - kinetic - chassis_sum) / drive_scale,
+        }
 
     @property
     def distance_m(self) -> float:

@@ -28,7 +28,8 @@ torques, booking the energies; callable from other compiled code.
 
 MuJoCo chassis (``mujoco_substeps``): per physics step, reads ``qpos``/``qvel``, writes the
 tyre, aero and anti-roll forces into ``xfrc_applied``/``qfrc_applied`` and calls MuJoCo's C
-``mj_step`` through a function pointer passed in, so the whole loop runs compiled.
+``mj_step`` through a function pointer passed in, so the whole loop runs compiled; then
+books the step's work for the energy audit (``mujoco_audit_power``).
 """
 
 from __future__ import annotations
@@ -236,12 +237,21 @@ POINT_STATE = (
     "load_front_N", "load_rear_N", "slip_ratio_front", "slip_ratio_rear",
     "slip_angle_front_rad", "slip_angle_rear_rad",
     "drive_J", "brake_J", "rolling_J", "aero_J", "tyre_slip_J",
+    "audit_drive_J", "audit_brake_J", "audit_rolling_J", "audit_slip_longitudinal_J",
+    "audit_slip_lateral_J", "audit_aero_J", "audit_torque_split_J", "audit_frame_J",
 )
 """The point chassis's flat state, in index order (loads, slips per tyre of the axle;
 ``ax_m_s2`` the last physics step's, which the next step's loads (4)(5) use;
-``ax_mean_m_s2`` the mean over the last call)."""
+``ax_mean_m_s2`` the mean over the last call). ``drive_J`` .. ``tyre_slip_J`` are the
+energies booked at each physics step's end speeds; the ``audit_*`` energies are booked at
+each step's mean velocities, so that they close the kinetic energy exactly (to float
+rounding; :func:`point_step`)."""
 (P_X, P_Y, P_YAW, P_VX, P_VY, P_R, P_WF, P_WR, P_AX, P_AX_MEAN, P_TIME, P_FZF, P_FZR,
  P_KAPF, P_KAPR, P_ALPF, P_ALPR, P_DRIVE, P_BRAKE, P_ROLLING, P_AERO, P_SLIP) = range(22)
+(P_A_DRIVE, P_A_BRAKE, P_A_ROLLING, P_A_SLIP_LONG, P_A_SLIP_LAT, P_A_AERO, P_A_SPLIT,
+ P_A_FRAME) = range(22, len(POINT_STATE))
+POINT_AUDIT = slice(P_A_DRIVE, P_A_FRAME + 1)
+"""The ``audit_*`` entries of :data:`POINT_STATE`."""
 
 
 @jit
@@ -307,6 +317,19 @@ def point_step(pt: PointTables, state: np.ndarray, drive_Nm: np.ndarray, brake_N
 
     drive_Nm, brake_Nm: (4,) FL, FR, RL, RR torques, constant over the n steps. Body:
     semi-implicit Euler; axle loads (4)(5) with the previous step's ax; aero (96)-(99).
+
+    The ``audit_*`` entries book each physics step's work at its mean velocities
+    (v̄ = (v0 + v1)/2 of vx, vy, r and each axle's spin), for which ½m·(v1² − v0²) =
+    m·v̄·Δv holds exactly: the drive torques Cd·ω̄; the Coulomb friction −Cr·ω̄, split
+    into the brakes' share Cb/cap and rolling resistance (9); the tyres'
+    longitudinal slip Fx·(Re·ω̄ − v̄l) and lateral slip −Fy·v̄t at each axle's contact
+    point; aero −(Daero·v̄x + Fy,aero·v̄y) (96)(97) (lift and pitch do no work on a flat
+    road); the yaw moment of the left/right force difference, −r̄·wv/2·(F_R − F_L)
+    (``torque_split``: the work a torque split or a single-wheel brake does across the
+    wheels' kinematic speed difference); and ``frame``, −m·r·(v̄x·vy0 − v̄y·vx0)·dt, the
+    work the explicit rotating-frame terms of the Euler step do (zero in continuous
+    time, O(dt) over a run). Drive − the others = Δ(½m(vx² + vy²) + ½Iz·r² +
+    Σ½Jaxle·ω²) to float rounding.
     """
     dt = pt.physics_dt_s
     m = mass_kg
@@ -334,8 +357,14 @@ def point_step(pt: PointTables, state: np.ndarray, drive_Nm: np.ndarray, brake_N
     # over the call; a slipping brake acts with its full torque), Σ Cr·ω
     sum_w_f = sum_w_r = abs_w_f = abs_w_r = e_resist = e_aero = e_slip = 0.0
     ax_sum = 0.0
+    # the audit's sums at the steps' mean velocities
+    phi = pt.rolling_resistance
+    tb_f, tb_r = tb_fl + tb_fr, tb_rl + tb_rr
+    td_f, td_r = td_fl + td_fr, td_rl + td_rr
+    a_drive = a_brake = a_rolling = a_long = a_lat = a_aero = a_split = a_frame = 0.0
     kap_f = kap_r = alp_f = alp_r = fzf = fzr = 0.0
     for _ in range(n):
+        vx0, vy0, r0, w_f0, w_r0 = vx, vy, r, w_f, w_r
         drag = aero_drag(kd, vx)  # (96) + (99)
         side = aero_drag(ks, vy)  # (97)
         vx2 = vx * vx
@@ -362,6 +391,7 @@ def point_step(pt: PointTables, state: np.ndarray, drive_Nm: np.ndarray, brake_N
         abs_w_f += abs(w_f)
         e_resist += tr * w_f
         e_slip += fx * (w_f * re_f - vl) - fy * vt
+        fx_f, fy_f, tr_f, dfr_f = fx, fy, tr, dfr
         # rear axle at (−c, 0)
         vl = vx
         vt = vy - r * c
@@ -387,6 +417,24 @@ def point_step(pt: PointTables, state: np.ndarray, drive_Nm: np.ndarray, brake_N
         x += dt * (vx * cyaw - vy * syaw)
         y += dt * (vx * syaw + vy * cyaw)
         ax_sum += ax
+        # the audit: every force's work at the step's mean velocities
+        vxm, vym, rm = 0.5 * (vx0 + vx), 0.5 * (vy0 + vy), 0.5 * (r0 + r)
+        wfm, wrm = 0.5 * (w_f0 + w_f), 0.5 * (w_r0 + w_r)
+        a_drive += td_f * wfm + td_r * wrm
+        cap = tb_f + 2.0 * rolling_resistance(phi, fzf) * re_f
+        share = tb_f / cap if cap > 0.0 else 0.0
+        a_brake -= share * tr_f * wfm
+        a_rolling -= (1.0 - share) * tr_f * wfm
+        cap = tb_r + 2.0 * rolling_resistance(phi, fzr) * re_r
+        share = tb_r / cap if cap > 0.0 else 0.0
+        a_brake -= share * tr * wrm
+        a_rolling -= (1.0 - share) * tr * wrm
+        vfy = vym + rm * b
+        a_long += (fx_f * (wfm * re_f - (vxm * cd + vfy * sd)) + fx * (wrm * re_r - vxm))
+        a_lat -= fy_f * (-vxm * sd + vfy * cd) + fy * (vym - rm * c)
+        a_aero += drag * vxm + side * vym
+        a_split -= rm * (pt.half_track_front_m * dfr_f * cd + pt.half_track_rear_m * dfr)
+        a_frame -= m * r0 * (vxm * vy0 - vym * vx0)
     state[P_X], state[P_Y], state[P_YAW] = x, y, yaw
     state[P_VX], state[P_VY], state[P_R] = vx, vy, r
     state[P_WF], state[P_WR] = w_f, w_r
@@ -395,13 +443,20 @@ def point_step(pt: PointTables, state: np.ndarray, drive_Nm: np.ndarray, brake_N
     state[P_TIME] += n * dt
     state[P_FZF], state[P_FZR] = fzf, fzr
     state[P_KAPF], state[P_KAPR], state[P_ALPF], state[P_ALPR] = kap_f, kap_r, alp_f, alp_r
-    td_f, td_r = td_fl + td_fr, td_rl + td_rr
     e_brake = (tb_fl + tb_fr) * abs_w_f + (tb_rl + tb_rr) * abs_w_r
     state[P_DRIVE] += (td_f * sum_w_f + td_r * sum_w_r) * dt
     state[P_BRAKE] += e_brake * dt
     state[P_ROLLING] += (-e_resist - e_brake) * dt
     state[P_AERO] += e_aero * dt
     state[P_SLIP] += e_slip * dt
+    state[P_A_DRIVE] += a_drive * dt
+    state[P_A_BRAKE] += a_brake * dt
+    state[P_A_ROLLING] += a_rolling * dt
+    state[P_A_SLIP_LONG] += a_long * dt
+    state[P_A_SLIP_LAT] += a_lat * dt
+    state[P_A_AERO] += a_aero * dt
+    state[P_A_SPLIT] += a_split * dt
+    state[P_A_FRAME] += a_frame * dt
     return math.isfinite(x + y + yaw + vx + vy + r + w_f + w_r)
 
 
@@ -436,18 +491,37 @@ class MujocoTables(NamedTuple):
     wheel_body: np.ndarray
     """(4,) body index of each wheel (rows of xfrc_applied)."""
     chassis_body: int
+    chassis_com_m: np.ndarray
+    """(3,) the sprung body's centre of mass in its frame [m] (where xfrc_applied acts)."""
+    steer_dof: np.ndarray
+    """(2,) qvel index of the front knuckles' steer joints (int64)."""
+    susp_damping_N_s_m: np.ndarray
+    """(4,) the suspension joints' damping [N·s/m] (MuJoCo integrates it implicitly)."""
+    steer_damping_Nm_s_rad: float
+    """The steering servos' velocity gain kv [N·m·s/rad] (implicit, like the damping)."""
 
 
 Rotation = tuple[tuple[float, ...], tuple[float, float, float]]
 """(R row-major (9), world angular velocity (3)) of :func:`body_rotation`."""
 
 MUJOCO_OUT = ("drive_J", "brake_J", "rolling_J", "aero_J", "tyre_slip_J",
-              "load_N[4]", "slip_ratio[4]", "slip_angle_rad[4]", "ax_m_s2", "moved_m")
+              "load_N[4]", "slip_ratio[4]", "slip_angle_rad[4]", "ax_m_s2", "moved_m",
+              "audit_drive_J", "audit_brake_J", "audit_rolling_J",
+              "audit_slip_longitudinal_J", "audit_slip_lateral_J", "audit_tyre_radial_J",
+              "audit_aero_J", "audit_damper_J", "audit_antiroll_J", "audit_steering_J",
+              "audit_limits_J", "audit_torque_split_J")
 """Layout of the MuJoCo kernel's accumulator: energies since reset, the last physics
 step's wheel loads, slip ratios and slip angles (FL, FR, RL, RR), then over the last
-call the CG's mean acceleration along the heading and the distance it moved."""
-MUJOCO_OUT_SIZE = 19
+call the CG's mean acceleration along the heading and the distance it moved; then the
+audit's energies since reset (:func:`mujoco_audit_power`)."""
 M_AX, M_MOVED = 17, 18
+(M_A_DRIVE, M_A_BRAKE, M_A_ROLLING, M_A_SLIP_LONG, M_A_SLIP_LAT, M_A_RADIAL, M_A_AERO,
+ M_A_DAMPER, M_A_ANTIROLL, M_A_STEERING, M_A_LIMITS, M_A_SPLIT) = range(19, 31)
+MUJOCO_OUT_SIZE = 31
+MUJOCO_AUDIT = slice(M_A_DRIVE, M_A_SPLIT + 1)
+"""The accumulator's ``audit_*`` entries."""
+MUJOCO_AUDIT_NAMES = MUJOCO_OUT[10:]
+"""Their names, in order."""
 
 MUJOCO_STATE = ("x_m", "y_m", "yaw_rad", "vx_m_s", "vy_m_s", "yaw_rate_rad_s", "speed_m_s",
                 "wheel_speed_rad_s[4]", "steer_angle_rad[2]")
@@ -632,24 +706,128 @@ def _heading(qpos: np.ndarray) -> tuple[float, float]:
 
 
 @jit
+def mujoco_audit_power(mt: MujocoTables, q0: np.ndarray, v0: np.ndarray, v1: np.ndarray,
+                       xfrc: np.ndarray, qfrc: np.ndarray, qfrc_actuator: np.ndarray,
+                       qfrc_constraint: np.ndarray, drive_Nm: np.ndarray,
+                       brake_Nm: np.ndarray, stick: np.ndarray, vbar: np.ndarray,
+                       out: np.ndarray) -> None:
+    """Add one physics step's powers [W] to ``out`` (the order of :data:`MUJOCO_AUDIT`).
+
+    Every force of the step, as ``mj_step`` applied it from the state (q0, v0), works at
+    the mean velocity v̄ = (v0 + v1)/2 through the Jacobians at q0, for which
+    ½v1ᵀM(q0)v1 − ½v0ᵀM(q0)v0 = dt·v̄ᵀ·(the forces) holds exactly; the damping and the
+    servos' velocity gain act at v1 (``implicitfast``). Booked, each as the power taken
+    from the car: the drive torques at their axle's mean spin, (Cd,L + Cd,R)·(ω̄L + ω̄R)/2
+    (> 0: the power given to it), and ``torque_split``, −(Cd,R − Cd,L)·(ω̄R − ω̄L)/2, the
+    work of the left/right torque difference across the wheels' speed difference (the
+    two sum to ΣCd·ω̄ per wheel; the vectoring differential (91) gives power to the
+    faster wheel that no component pays for: a negative loss); the Coulomb
+    torque −Cr·ω̄ split into the brakes' share Cb/cap and rolling resistance (9), plus
+    the spin energy ½J·ω1² of a wheel the friction then holds at rest; each tyre's
+    longitudinal −Fx·v̄x and lateral −Fy·v̄y slip power at its contact point (the wheel's
+    spin and the body's rotation included) and the aligning moment's −Mz·ω̄z; the
+    radial force's −Fz·v̄z (18) (the tyre's radial damping and the change of its spring
+    energy); aero −(F·v̄com + M·ω̄) (96)-(99); the suspension dampers c·v1·v̄; the
+    anti-roll bars' −F·v̄ (the change of their spring energy); the steering servos'
+    −(kp·(ctrl − q) − kv·v1)·v̄ and the joint limits' −F·v̄ (MuJoCo's constraint force).
+    The joint springs and gravity are MuJoCo's potential energy (``mj_energyPos``).
+    """
+    for k in range(v1.size):
+        vbar[k] = 0.5 * (v0[k] + v1[k])
+    rot = body_rotation(q0, vbar)
+    (r00, r01, r02, r10, r11, r12, r20, r21, r22), (wx, wy, wz) = rot
+    radius = mt.wheel_radius_m
+    inv_dt = 1.0 / mt.physics_dt_s
+    for i in range(4):
+        h, vl, vt, vz, hx, hy = wheel_kinematics(mt, q0, vbar, rot, i)
+        row = mt.wheel_body[i]
+        fwx, fwy, fz = xfrc[row, 0], xfrc[row, 1], xfrc[row, 2]
+        fx = fwx * hx + fwy * hy
+        fy = -fwx * hy + fwy * hx
+        dof = mt.spin_dof[i]
+        spin = vbar[dof]
+        # the wheel's angular velocity in the world: body + steer (front) + spin
+        if i < 2:
+            dl = q0[mt.steer_qpos[i]]
+            cdl, sdl = math.cos(dl), math.sin(dl)
+            ax_w = -r00 * sdl + r01 * cdl
+            ay_w = -r10 * sdl + r11 * cdl
+            steer_rate = vbar[mt.steer_dof[i]]
+            owx = wx + steer_rate * r02 + spin * ax_w
+            owy = wy + steer_rate * r12 + spin * ay_w
+        else:
+            owx = wx + spin * r01
+            owy = wy + spin * r11
+        # the contact point h below the centre moves at v + ω × (0, 0, −h)
+        cx = -h * owy
+        cy = h * owx
+        friction = (drive_Nm[i] - qfrc[dof]) * spin  # −Cr·ω̄
+        if stick[i]:
+            friction += 0.5 * mt.wheel_inertia_kg_m2[i] * v1[dof] * v1[dof] * inv_dt
+        re = min(max(h, 0.5 * radius), radius)
+        cap = brake_Nm[i] + rolling_resistance(mt.rolling_resistance, fz) * re
+        share = brake_Nm[i] / cap if cap > 0.0 else 0.0
+        out[1] += share * friction
+        out[2] += friction - share * friction
+        out[3] -= fx * (vl + cx * hx + cy * hy)
+        out[4] -= fy * (vt - cx * hy + cy * hx)
+        out[5] -= fz * vz
+    for a in range(0, 4, 2):
+        wl = vbar[mt.spin_dof[a]]
+        wr = vbar[mt.spin_dof[a + 1]]
+        cl, cr = drive_Nm[a], drive_Nm[a + 1]
+        out[0] += 0.5 * (cl + cr) * (wl + wr)
+        out[11] -= 0.5 * (cr - cl) * (wr - wl)
+    # aero at the sprung body's centre of mass; the tyres' aligning moment Mz
+    row = mt.chassis_body
+    com = mt.chassis_com_m
+    ox = r00 * com[0] + r01 * com[1] + r02 * com[2]
+    oy = r10 * com[0] + r11 * com[1] + r12 * com[2]
+    oz = r20 * com[0] + r21 * com[1] + r22 * com[2]
+    vcx = vbar[0] + wy * oz - wz * oy
+    vcy = vbar[1] + wz * ox - wx * oz
+    vcz = vbar[2] + wx * oy - wy * ox
+    out[6] -= (xfrc[row, 0] * vcx + xfrc[row, 1] * vcy + xfrc[row, 2] * vcz
+               + xfrc[row, 3] * wx + xfrc[row, 4] * wy)
+    out[4] -= xfrc[row, 5] * wz
+    for i in range(4):
+        k = mt.susp_dof[i]
+        out[7] += mt.susp_damping_N_s_m[i] * v1[k] * vbar[k]
+        out[8] -= qfrc[k] * vbar[k]
+    kv = mt.steer_damping_Nm_s_rad
+    for i in range(2):
+        k = mt.steer_dof[i]
+        out[9] += kv * (v1[k] - v0[k]) * vbar[k]
+    for k in range(v1.size):
+        out[9] -= qfrc_actuator[k] * vbar[k]
+        out[10] -= qfrc_constraint[k] * vbar[k]
+
+
+@jit
 def mujoco_substeps(mj_step: Any, model_address: int, data_address: int, mt: MujocoTables,
                     qpos: np.ndarray, qvel: np.ndarray, xfrc: np.ndarray, qfrc: np.ndarray,
                     warnings: np.ndarray, warnings0: np.ndarray, drive_Nm: np.ndarray,
                     brake_Nm: np.ndarray, n: int, acc: np.ndarray, yaw_ref: float,
-                    readout: np.ndarray) -> int:
+                    readout: np.ndarray, qfrc_actuator: np.ndarray,
+                    qfrc_constraint: np.ndarray) -> int:
     """Run n physics steps: forces (:func:`mujoco_forces`), then ``mj_step(m, d)``.
 
-    The arrays are the mjData's own (qpos, qvel, xfrc_applied, qfrc_applied and the
-    warning counters). Returns 0; 1 when the state is not finite (before a step: no step
-    taken, or at the end); 2 when MuJoCo raised a warning (its step taken). 1 or 2 stop
-    the loop. A wheel that the friction holds is set to exactly zero spin after each
-    step. The energies of the steps are added to ``acc`` (``MUJOCO_OUT``), which also
+    The arrays are the mjData's own (qpos, qvel, xfrc_applied, qfrc_applied, the
+    warning counters, qfrc_actuator and qfrc_constraint). Returns 0; 1 when the state is
+    not finite (before a step: no step taken, or at the end); 2 when MuJoCo raised a
+    warning (its step taken). 1 or 2 stop the loop. A wheel that the friction holds is
+    set to exactly zero spin after each step. The energies of the steps are added to
+    ``acc`` (``MUJOCO_OUT``, the audit's by :func:`mujoco_audit_power`), which also
     receives the mean acceleration along the heading over n·dt and the distance moved;
     ``readout`` receives :func:`mujoco_readout` of the final state.
     """
     sums = np.zeros(5)
     stick = np.zeros(4, dtype=np.bool_)
-    acc[5:] = 0.0
+    power = np.zeros(M_A_SPLIT + 1 - M_A_DRIVE)
+    q0 = np.empty(qpos.size)
+    v0 = np.empty(qvel.size)
+    vbar = np.empty(qvel.size)
+    acc[5:M_MOVED + 1] = 0.0
     vx0, vy0 = qvel[0], qvel[1]
     px, py, pz = qpos[0], qpos[1], qpos[2]
     code = 0
@@ -659,7 +837,11 @@ def mujoco_substeps(mj_step: Any, model_address: int, data_address: int, mt: Muj
             break
         stick[:] = False
         mujoco_forces(mt, qpos, qvel, drive_Nm, brake_Nm, xfrc, qfrc, sums, acc, stick)
+        q0[:] = qpos
+        v0[:] = qvel
         mj_step(model_address, data_address)
+        mujoco_audit_power(mt, q0, v0, qvel, xfrc, qfrc, qfrc_actuator, qfrc_constraint,
+                           drive_Nm, brake_Nm, stick, vbar, power)
         for i in range(4):
             if stick[i]:  # the friction holds the wheel at rest
                 qvel[mt.spin_dof[i]] = 0.0
@@ -673,6 +855,8 @@ def mujoco_substeps(mj_step: Any, model_address: int, data_address: int, mt: Muj
     dt = mt.physics_dt_s
     for k in range(5):
         acc[k] += sums[k] * dt
+    for k in range(power.size):
+        acc[M_A_DRIVE + k] += power[k] * dt
     if code == 0 and not _finite(qpos, qvel):
         code = 1
     hx, hy = _heading(qpos)

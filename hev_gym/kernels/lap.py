@@ -64,15 +64,16 @@ LAP_STATE = (
     "curvature_per_m",
     "turn_radius_m",
     "roadside_m",
+    "chassis_energy_start_J",
 )
 """The lap's memory: clock, distance along the centreline, whether the car has passed
 20 km/h, the failure code, the regenerated energy, the last acceleration; the last inner
 step's pedals, split, motor temperatures, ESP flag and rack demand; the geometry the driver
-reads next."""
+reads next; the energy the chassis stored at reset (the energy audit's reference)."""
 (
     L_T, L_S, L_ARMED, L_FAILURE, L_REGEN, L_ACCEL, L_THROTTLE, L_BRAKE, L_SPLIT, L_WINDING,
     L_MAGNET, L_ESP, L_RACK, L_LATERAL, L_HEADING_ERROR, L_CURVATURE, L_TURN_RADIUS,
-    L_ROADSIDE,
+    L_ROADSIDE, L_CHASSIS_ENERGY_START,
 ) = range(len(LAP_STATE))
 N_LAP_STATE = len(LAP_STATE)
 
@@ -328,7 +329,8 @@ def mujoco_steps(
     pedal_state: np.ndarray, steer_state: np.ndarray, R: np.ndarray, mj_step: Any,
     model_address: int, data_address: int, qpos: np.ndarray, qvel: np.ndarray,
     ctrl: np.ndarray, xfrc: np.ndarray, qfrc: np.ndarray, warnings: np.ndarray,
-    warnings0: np.ndarray, acc: np.ndarray, pedal_cmd: float, driver_pedal: bool,
+    warnings0: np.ndarray, acc: np.ndarray, qfrc_actuator: np.ndarray,
+    qfrc_constraint: np.ndarray, pedal_cmd: float, driver_pedal: bool,
     split: float, n: int, dt: float, n_physics: int, healthy: bool, trace: np.ndarray,
 ) -> tuple[int, int, float]:
     """Run up to ``n`` inner steps of the lap with the MuJoCo chassis (its mjData arrays and
@@ -353,7 +355,7 @@ def mujoco_steps(
             ctrl[1] = sr
             code = kch.mujoco_substeps(mj_step, model_address, data_address, mt, qpos, qvel, xfrc,
                                        qfrc, warnings, warnings0, cmd[0:4], cmd[4:8], n_physics,
-                                       acc, R[R_YAW], R)
+                                       acc, R[R_YAW], R, qfrc_actuator, qfrc_constraint)
             if code == 0 and acc[kch.M_MOVED] > 200.0 * n_physics * dt_physics + 1.0:
                 code = 3
             healthy = code == 0
