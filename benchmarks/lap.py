@@ -1,4 +1,5 @@
-"""Benchmark: HEVLap-v0 simulated seconds per wall second, A-ECMS, reference track (SPEC §10).
+"""Benchmark: HEVLap-v0 simulated seconds per wall second, A-ECMS, one lap of the thesis task
+on the reference track (SPEC §10).
 
 Measured in the same run, so the ratios compare like with like:
 - the full MuJoCo lap (driver + A-ECMS + powertrain + MuJoCo chassis with analytic tyres);
@@ -25,10 +26,10 @@ def lap_rtf(chassis: str, vehicle: str) -> tuple[float, dict]:
 
     One step of another env first, so that loading (or, after a source change, compiling)
     the kernels is not timed."""
-    warm = gym.make("HEVLap-v0", vehicle=vehicle, chassis=chassis, control="split")
+    warm = gym.make("HEVLap-v0", vehicle=vehicle, chassis=chassis, control="split", objective="thesis")
     obs, _ = warm.reset(seed=0)
     warm.step(AECMSPolicy(warm).predict(obs)[0])
-    env = gym.make("HEVLap-v0", vehicle=vehicle, chassis=chassis, control="split")
+    env = gym.make("HEVLap-v0", vehicle=vehicle, chassis=chassis, control="split", objective="thesis")
     row, _ = run_episode(env, AECMSPolicy(env), seed=0)
     return row["realtime_factor"], row
 

@@ -18,7 +18,9 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "docs" / "results"
 BEGIN, END = "<!-- results:begin -->", "<!-- results:end -->"
-ORDER = ("WLTC", "UDDS", "HWFET", "NEDC", "reference")
+ORDER = ("WLTC", "UDDS", "HWFET", "NEDC")
+TRACKS = ("reference", "random_1001", "random_1002", "random_1003")
+"""The stored track comparisons (HEVLap-v0's default task), rendered after the cycles."""
 
 
 def _name(policy: str) -> str:
@@ -29,9 +31,68 @@ def _fmt(x, spec: str) -> str:
     return "–" if x is None else format(x, spec)
 
 
+def _track(rows: list[dict]) -> list[str]:
+    """Return the markdown of one stored track comparison (ranked by the env's return)."""
+    r0 = rows[0]
+    laps = r0.get("laps")
+    parts = [
+        f"**{r0['vehicle']} on track `{r0['track']}`** (HEVLap-v0, `{r0.get('objective')}` task, "
+        f"{laps} laps, MuJoCo), ranked by the env's return; SOC corrected at "
+        f"η = {r0['soc_correction_efficiency']:.3f} ({r0['soc_correction_source']})",
+        "",
+        "| rank | policy | return | fuel g | ΔSOC | SOC-corrected L/100 km | gap to DP % | time s | status |",
+        "|---:|---|---:|---:|---:|---:|---:|---:|---|",
+    ]
+    for i, r in enumerate(rows, start=1):
+        status = "completed" if r["completed"] else r["failure"]
+        parts.append(
+            f"| {i} | {_name(r['policy'])} | {r['return']:.1f} | {r['fuel_g']:.1f} | "
+            f"{r['soc_end'] - r['soc_start']:+.4f} | {r['soc_corrected_fuel_L_per_100km']:.3f} | "
+            f"{_fmt(r['gap_to_dp_pct'], '+.2f')} | {r['sim_s']:.1f} | {status} |"
+        )
+    parts.append("")
+    return parts
+
+
+def _driver() -> list[str]:
+    """Return the markdown of the racing driver's study (``docs/make_driver.py``)."""
+    path = RESULTS / "driver.json"
+    if not path.exists():
+        return []
+    d = json.loads(path.read_text())
+    out = [
+        "**The racing driver** (`docs/make_driver.py`): one lap of the thesis task, A-ECMS, "
+        "reference track, MuJoCo. Lap time against kv (15), thesis_neutral "
+        "(![kv sweep](docs/gallery/kv_sweep.png)):",
+        "",
+        "| kv 1/s | " + " | ".join(f"{r['kv_per_s']:g}" for r in d["kv_sweep"]) + " |",
+        "|---|" + "---:|" * len(d["kv_sweep"]),
+        "| lap s | " + " | ".join(_fmt(r["lap_time_s"], ".2f") for r in d["kv_sweep"]) + " |",
+        "",
+        "The three Part III vehicles beside the thesis's T18/T22/T26 (the thesis drove its own, "
+        "unpublished track, so only the ordering compares):",
+        "",
+        "| vehicle | kv 1/s | lap s | thesis lap s | energy MJ | thesis energy MJ | braking % | pedal reversals |",
+        "|---|---:|---:|---:|---:|---:|---:|---:|",
+    ]
+    for r in d["vehicles"]:
+        out.append(
+            f"| `{r['vehicle']}` | {r['kv_per_s']:g} | {_fmt(r['lap_time_s'], '.2f')} | "
+            f"{r['thesis_lap_time_s']:.1f} | {r['energy_MJ']:.2f} | {r['thesis_energy_MJ']:.2f} | "
+            f"{100 * r['braking_time_fraction']:.0f} | {r['pedal_reversals']} |"
+        )
+    out.append("")
+    return out
+
+
 def render() -> str:
-    """Return the markdown of every stored comparison, in :data:`ORDER`."""
+    """Return the markdown of every stored comparison: the cycles in :data:`ORDER`, then the
+    tracks of :data:`TRACKS`."""
     parts = []
+    for stem in TRACKS:
+        path = RESULTS / f"{stem}.json"
+        if path.exists():
+            parts += _track(json.loads(path.read_text()))
     for stem in ORDER:
         path = RESULTS / f"{stem}.json"
         if not path.exists():
@@ -63,6 +124,7 @@ def render() -> str:
                 line += f" {_fmt(r.get('gap_to_dp_bound_pct'), '+.2f')} |"
             parts.append(line)
         parts.append("")
+    parts += _driver()
     parts += _agents()
     return "\n".join(parts).rstrip() + "\n"
 
@@ -77,13 +139,14 @@ def _agents() -> list[str]:
     steps = r["training_timesteps"]
     out = [
         "**Shipped agents** (`agents/pretrained/`, PPO; `benchmarks/rl.py`): SOC-corrected "
-        "L/100 km of the agent, A-ECMS and DP on the same model; the lap agent was trained on "
-        "`reference` only, the cycle agent on WLTC only",
+        "L/100 km of the agent, A-ECMS and DP on the same model; the cycle agent was trained on "
+        "WLTC only. (The shipped `lap_split_ppo` was trained on the former one-lap task with the "
+        "former driver; it is not evaluated on the endurance stint.)",
         "",
         "| agent | where | agent | A-ECMS | DP | agent vs A-ECMS % | agent vs DP % | training |",
         "|---|---|---:|---:|---:|---:|---:|---|",
     ]
-    for kind, name in (("laps", "lap_split_ppo"), ("cycles", "cycle_split_ppo")):
+    for kind, name in (("cycles", "cycle_split_ppo"),):
         for where, v in r[kind].items():
             seen = "trained" if where in ("reference", "WLTC") else "unseen"
             out.append(

@@ -183,14 +183,14 @@ def test_envs_page_lists_every_observation_name():
         assert f"| `{name}` |" in text
 
 
-def test_readme_quick_start_is_two_commands_and_has_the_results_placeholder():
+def test_readme_quick_start_is_two_commands_and_has_the_results_block():
     text = README.read_text()
     quick = re.search(r"^## Quick start\n+```bash\n(.*?)^```", text, flags=re.S | re.M)
     assert quick, "README has no Quick start bash block"
     cmds = CHECK.readme_commands("```bash\n" + quick.group(1) + "```\n")
     assert [c.split("#")[0].strip() for c in cmds] == ["make demo", "make test"]
     assert "## Results" in text
-    assert "<!-- results table: filled by the lead from hev-gym compare -->" in text
+    assert "<!-- results:begin -->" in text and "<!-- results:end -->" in text
 
 
 def test_gallery_figures_are_small_pngs():

@@ -185,11 +185,25 @@ class _StepRecord:
 class HEVLapEnv(gym.Env):
     """## Description
 
-    A lap (or ``laps`` laps) of a track with the thesis's parallel HEV (Part I) driven by
-    the thesis's virtual driver (§4). The agent replaces the power-split device
-    (``control="split"``), the driver's pedal (``"driver"``) or both (``"full"``).
-    Steering is always the thesis steering law (10). Each step lasts ``decision_dt``
-    seconds; inside it the driver, the powertrain and the chassis run at ``inner_dt``.
+    Laps of a track with the thesis's parallel HEV (Part I) driven by the thesis's virtual
+    driver (§4). The agent replaces the power-split device (``control="split"``), the
+    driver's pedal (``"driver"``) or both (``"full"``). Steering is always the thesis
+    steering law (10). Each step lasts ``decision_dt`` seconds; inside it the driver, the
+    powertrain and the chassis run at ``inner_dt``.
+
+    ## Tasks (SPEC §3.1)
+
+    | objective | episode | the agent minimises |
+    |---|---|---|
+    | `endurance` (default) | a 20-km stint (22 laps of `reference`) at a 50 km/h pace cap, kmax = 0.7; fails below SOC_init − 0.05 | fuel + 2.5·Ee/LHV [g] |
+    | `thesis` | one lap, the vehicle's own driver | FO (120): lap time + αFO·sFO·√(Et + Ee) [s] |
+    | `charge_sustaining` | one lap | fuel + 2.5·Ee/LHV + 10·abs(ΔSOC)·E_pack/LHV [g] |
+
+    In the endurance stint the driver's speed trace does not depend on the split, the
+    final SOC is priced and the window binds, so the split is the decision: the DP
+    (``agents.dp.solve_lap_dp``) beats every constant split by ≥ 10 % and A-ECMS beats them
+    too (tested on four tracks). ``control="full"`` with ``objective="thesis"`` is time
+    against energy: where to lift, coast, regenerate and deploy.
 
     ## Action Space
 
@@ -214,6 +228,8 @@ class HEVLapEnv(gym.Env):
 
     ## Rewards
 
+    ``objective="endurance"`` (default), in grams: r = −(fuel + 2.5·Ee/LHV) per step; a
+    failed or truncated stint adds −2000 g·(1 − d/D), more than any whole stint costs.
     ``objective="thesis"``: r = −(Δt + αFO·sFO·(√E(t+Δt) − √E(t))), E = Et + Ee ≥ 0, so
     the undiscounted return of a finished lap is −FO of (120) exactly. A failed lap adds
     a terminal term that makes the return −FO_fail (worse than any finisher, growing as
@@ -225,7 +241,8 @@ class HEVLapEnv(gym.Env):
     ## Episode End
 
     ``terminated`` when the laps are done or on failure (``info["failure"]`` in
-    lane_departure, rack_limit, etm_overtemp, too_slow, instability, fuel_empty);
+    lane_departure, rack_limit, etm_overtemp, too_slow, instability, fuel_empty, and on
+    the endurance stint soc_floor);
     ``truncated`` at ``max_time_s``; an unfinished lap is scored like a failed one (the
     failure term of the reward), so standing still never beats finishing. At the end
     ``info["energy_audit"]`` holds fuel + electrochemical = kinetic change + named losses
@@ -239,8 +256,9 @@ class HEVLapEnv(gym.Env):
     ``etm_torque_Nm``, ``etm_rpm``, ``brake_torque_Nm``, ``regen_J``, ``winding_C``,
     ``magnet_C``, ``esp_active``, ``failure`` (None or its name), ``reward_terms``; also
     the car's position ``x_m``, ``y_m`` [m], ``accel_m_s2``, and the step's
-    ``throttle_pedal``, ``brake_pedal`` and ``split``. On the step that finishes the laps,
-    ``lap_time_s`` [s]. ``docs/envs.md`` lists each key with its type.
+    ``throttle_pedal``, ``brake_pedal`` and ``split``; the share of the time so far spent
+    braking ``braking_time_fraction`` and the pedal's sign changes ``pedal_reversals``. On
+    the step that finishes the laps, ``lap_time_s`` [s]. ``docs/envs.md`` lists each key with its type.
 
     On the step that ends the episode (terminated or truncated), ``energy_audit``: the
     energies since reset [J] (``env.unwrapped.energy_audit()`` returns them at any time),
@@ -281,13 +299,14 @@ class HEVLapEnv(gym.Env):
     | `track` | `"reference"` | bundled name, JSON path, `random:SEED` or a Track |
     | `control` | `"split"` | `split`, `driver`, `full` |
     | `chassis` | `"mujoco"` | `mujoco`, `point` |
-    | `objective` | `"thesis"` | `thesis`, `charge_sustaining` |
+    | `objective` | `"endurance"` | `endurance`, `thesis`, `charge_sustaining` |
     | `alpha` | `1.0` | αFO of (120) |
-    | `laps` | `1` | |
+    | `laps` | `None` | the task's: endurance the laps nearest 20 km, else 1 |
     | `decision_dt` | `0.1` | s |
     | `inner_dt` | `0.02` | s, driver/powertrain/chassis step |
     | `soc_init` | `0.6` | |
     | `max_time_s` | `240·laps` | truncation |
+    | `pace_kmh` | `None` | the driver's pace cap [km/h]; endurance 50, else none |
     | `render_mode` | `None` | `rgb_array`, `human` |
 
     ``human`` shows MuJoCo's viewer (MuJoCo chassis) or a window of the ``rgb_array``

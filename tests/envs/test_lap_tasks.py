@@ -48,11 +48,31 @@ def test_the_default_is_the_endurance_stint():
 
 @pytest.mark.parametrize("objective", ["endurance", "thesis", "charge_sustaining"])
 @pytest.mark.parametrize("chassis", ["point", "mujoco"])
-def test_every_task_passes_gymnasium_check_env(objective, chassis):
+def test_every_task_passes_gymnasium_and_sb3_check_env(objective, chassis):
+    from stable_baselines3.common.env_checker import check_env as sb3_check_env
+
     env = gym.make("HEVLap-v0", objective=objective, chassis=chassis)
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         gym_check_env(env.unwrapped, skip_render_check=True)
+        sb3_check_env(env.unwrapped, warn=True)
+
+
+@pytest.mark.parametrize("objective", ["endurance", "thesis", "charge_sustaining"])
+def test_every_task_is_deterministic_under_a_seed(objective):
+    def rollout():
+        env = gym.make("HEVLap-v0", objective=objective, chassis="point", control="full")
+        obs, _ = env.reset(seed=5)
+        env.action_space.seed(5)
+        out = [obs]
+        for _ in range(300):
+            obs, r, term, trunc, info = env.step(env.action_space.sample())
+            out.append(np.concatenate([obs, [r, info["soc"], info["fuel_g"]]]))
+            if term or trunc:
+                break
+        return np.concatenate(out)
+
+    assert np.array_equal(rollout(), rollout())  # bit identity is the point
 
 
 def test_the_endurance_return_is_fuel_plus_priced_electric_energy():
