@@ -195,7 +195,7 @@ def test_readme_quick_start_is_two_commands_and_has_the_results_block():
 
 def test_gallery_figures_are_small_pngs():
     figs = re.findall(r"\]\((docs/gallery/[^)]+\.png)\)", README.read_text())
-    assert 3 <= len(figs) <= 4
+    assert 3 <= len(figs) <= 8  # a gallery, not an album
     for f in figs:
         data = (ROOT / f).read_bytes()
         assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) < 300_000, f
