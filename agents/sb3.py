@@ -4,6 +4,14 @@ A shipped or trained model is ``NAME.zip`` (the SB3 model) with ``NAME.json`` be
 card written by :mod:`agents.training`), which holds the VecNormalize observation statistics
 the model was trained with. :func:`load_model` returns a policy with the SB3 ``predict``
 signature that normalises observations exactly as VecNormalize did.
+
+For plain SB3 the same statistics ship as ``NAME_vecnormalize.pkl`` (:func:`write_vecnormalize`),
+which ``VecNormalize.load`` reads::
+
+    venv = VecNormalize.load("NAME_vecnormalize.pkl", make_vec_env(env_id, env_kwargs=...))
+    venv.training, venv.norm_reward = False, False
+    model = PPO.load("NAME.zip")
+    evaluate_policy(model, venv, n_eval_episodes=1)
 """
 
 from __future__ import annotations
@@ -114,3 +122,38 @@ def load_model(path: str | Path, env: Any = None) -> Any:
     if card is None:
         return model
     return NormalizedPolicy(model, card.get("vec_normalize"), card)
+
+
+def vecnormalize_path(model_path: str | Path) -> Path:
+    """Return the ``NAME_vecnormalize.pkl`` beside ``NAME.zip``."""
+    p = Path(model_path)
+    return p.with_name(f"{p.stem}_vecnormalize.pkl")
+
+
+def write_vecnormalize(card: dict[str, Any], path: str | Path) -> Path:
+    """Write the card's observation statistics as an SB3 ``VecNormalize`` pickle at ``path``
+    (observations normalised as in training, rewards not, ``training`` off), for
+    ``VecNormalize.load``; return the path.
+
+    Raises:
+        ValueError: a card without ``vec_normalize`` statistics.
+    """
+    import gymnasium as gym
+    from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
+
+    import hev_gym  # noqa: F401 - registers the env ids
+
+    stats = card.get("vec_normalize")
+    if not stats:
+        raise ValueError(f"card {card.get('name')!r} has no vec_normalize statistics")
+    env_id, kwargs = card["env_id"], dict(card.get("env_kwargs", {}))
+    venv = DummyVecEnv([lambda: gym.make(env_id, **kwargs)])
+    norm = VecNormalize(venv, norm_obs=True, norm_reward=False, clip_obs=float(stats["clip_obs"]),
+                        epsilon=float(stats["epsilon"]))
+    norm.obs_rms.mean = np.asarray(stats["obs_mean"], dtype=np.float64)
+    norm.obs_rms.var = np.asarray(stats["obs_var"], dtype=np.float64)
+    norm.training = False
+    out = Path(path)
+    norm.save(str(out))
+    venv.close()
+    return out

@@ -642,6 +642,10 @@ def train(
     }
     card = _jsonable(card)
     (out_dir / f"{name}.json").write_text(json.dumps(card, indent=2) + "\n")
+    if stats:  # the same statistics for plain SB3's VecNormalize.load
+        from agents.sb3 import vecnormalize_path, write_vecnormalize
+
+        write_vecnormalize(card, vecnormalize_path(out_dir / f"{name}.zip"))
     return card
 
 

@@ -37,6 +37,8 @@ ROOT = Path(__file__).resolve().parents[1]
 SHRINK: list[tuple[str, str, str]] = [
     (r"--timesteps[ =]\d[\d_e]*", "--timesteps 64", "training: 64 steps is a smoke test (SB3 style)"),
     (r"--generations[ =]\d+", "--generations 1", "design loop: one generation"),
+    (r"(-m rl_zoo3\.train\b.*)$", r"\1 -n 256 --eval-freq -1 --log-folder out/zoo",
+     "the RL Zoo: 256 steps into out/"),
 ]
 """(pattern, replacement, why): applied to every command unless --full."""
 
