@@ -219,7 +219,9 @@ class HEVLapEnv(gym.Env):
     ## Observation Space
 
     ``Box(-10, 10, (18,), float32)``; ``env.unwrapped.obs_names`` names the entries:
-    speed [m/s]/50, longitudinal acceleration [m/s²]/10, SOC, SOC − SOCref, throttle
+    speed [m/s]/50, longitudinal acceleration [m/s²]/10, SOC, SOC − SOCref (the design's
+    SOCref; on the endurance stint the reference falling with the distance covered,
+    :meth:`aecms_soc_ref`), throttle
     and brake pedals, gear/6, engine speed / max, the thermal and electric paths'
     available wheel torques [kN·m], winding and magnet temperature as fractions of their
     limits (500 °C, 200 °C), road curvature [1/m]·10 at 10, 30 and 60 m ahead, the
@@ -716,7 +718,7 @@ class HEVLapEnv(gym.Env):
         out = np.empty(len(OBS_NAMES), dtype=np.float32)
         _observe(self._pt_tables, self.track.tables, self._lap_tables, self._lap,
                  self.powertrain.state.values, self._flows, self._has_flows, self._readout,
-                 _LOOK_AHEAD, float(self.design.psd.soc_ref),
+                 _LOOK_AHEAD, self.aecms_soc_ref(),
                  float(self.vehicle.engine.max_speed_rad_s), _OBS_SCALE, out)
         return out
 
