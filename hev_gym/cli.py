@@ -87,6 +87,8 @@ def format_info(info: dict[str, Any]) -> str:
     for group in ("ice", "etm", "battery", "mass_kg"):
         lines.append(f"  [{group}]")
         for k, v in info[group].items():
+            if isinstance(v, list):  # the full-load curve: its span (the whole list with --json)
+                v = f"{len(v)} speeds, {v[0]['rpm']:.0f}–{v[-1]['rpm']:.0f} rpm (--json lists them)"
             vs = f"{v:.4g}" if isinstance(v, float) else str(v)
             lines.append(f"    {k:<26} {vs}")
     return "\n".join(lines)

@@ -286,7 +286,7 @@ class Vehicle:
                     "max_power_kW", "max_power_rpm", "max_pmi_bar", "max_pme_bar",
                     "max_indicated_efficiency", "mass_kg",
                 )
-            },
+            } | {"full_load": self.engine.full_load_curve()},
             "etm": {
                 k: etm[k]
                 for k in (

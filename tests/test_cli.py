@@ -11,7 +11,8 @@ from hev_gym.cli import main
 INFO_KEYS = {
     "vehicle": None,
     "ice": {"displacement_cc", "n_cyl", "max_torque_Nm", "max_torque_rpm", "max_power_kW",
-            "max_power_rpm", "max_pmi_bar", "max_pme_bar", "max_indicated_efficiency", "mass_kg"},
+            "max_power_rpm", "max_pmi_bar", "max_pme_bar", "max_indicated_efficiency", "mass_kg",
+            "full_load"},
     "etm": {"max_torque_Nm", "base_speed_rpm", "max_power_kW", "turns_per_coil", "n_coils", "mass_kg"},
     "battery": {"n_series", "n_parallel", "n_cells", "voltage_V", "energy_kWh", "mass_kg"},
     "mass_kg": {"total", "chassis", "ice", "gearbox", "differential", "etm", "battery", "fuel", "brakes"},

@@ -1208,6 +1208,14 @@ class Engine:
         return self.design.max_speed_rad_s
 
     # ---------------------------------------------------------------- torque and fuel
+    def full_load_curve(self) -> list[dict[str, float]]:
+        """Return the full-load curve on the map's speed grid: ``{rpm, torque_Nm, power_kW}``
+        per speed (kt = 1, the map's own nodes, so anyone can check T8's curve)."""
+        w = np.asarray(self.maps.speed_rad_s, dtype=float)
+        c = np.asarray(self.max_torque_Nm(w), dtype=float)
+        return [{"rpm": float(wi / RPM_TO_RAD_S), "torque_Nm": float(ci), "power_kW": float(ci * wi / 1e3)}
+                for wi, ci in zip(w, c, strict=True)]
+
     def max_torque_Nm(self, speed_rad_s: ArrayLike) -> np.ndarray:
         """Return the full-load torque Cice,max(ωt) [N·m] (kt = 1)."""
         return self._torque(1.0, speed_rad_s)

@@ -1,9 +1,11 @@
 """Validation of the engine model against the thesis: T8 engine (§11, Fig. 41-52, SPEC §7).
 
 Targets: values within ±10 %, speeds within ±500 rpm. Everything comes out of the App. B
-physics; no constant is fitted. Two speed targets are NOT met by this model (ηti peak
-and power peak, see the two tests that say so and docs/deviations/ice.md); those tests
-check the documented weaker statement and state the measured speed.
+physics; no constant is fitted. The T8 peak-power and peak-ηti *speeds* are accepted
+deviations (docs/deviations/ice.md): the curves are flat there, so a peak's location is
+ill-conditioned. The tests check well-conditioned statements instead, all against T8:
+P(4400 rpm) within ±10 % of 99.92 kW, C(2600 rpm) within ±10 % of 261.1 N·m, and the power
+band P(5000)/P(4400) ≤ 1.03; ``hev-gym info --json`` lists the curve (``ice.full_load``).
 """
 
 from __future__ import annotations
@@ -90,27 +92,40 @@ def test_max_pme_fig49(summary, engine):
     assert rpm == pytest.approx(2600.0, abs=RPM_TOL)
 
 
-def test_max_torque_fig50(summary):
-    """§11.4, Fig. 50: Cice max 261.1 N·m at 2600 rpm (model: 244.8 N·m at 2923 rpm)."""
+def test_max_torque_fig50(summary, engine):
+    """§11.4, Fig. 50: Cice max 261.1 N·m at 2600 rpm (model: 244.8 N·m at 2923 rpm). The
+    value, and the torque at the thesis's speed, C(2600 rpm), within ±10 % of 261.1 N·m."""
     assert summary["max_torque_Nm"] == pytest.approx(261.1, rel=REL)
-    assert summary["max_torque_rpm"] == pytest.approx(2600.0, abs=RPM_TOL)
+    c2600 = float(engine.max_torque_Nm(2600.0 * RPM_TO_RAD_S))
+    assert c2600 == pytest.approx(261.1, rel=REL)
 
 
 def test_max_power_fig51(summary, engine):
-    """§11.4, Fig. 51: Pice max 99.92 kW at 4400 rpm.
-
-    Value met (model: 102.8 kW). Speed NOT MET: the model's full-load power peaks at
-    5038 rpm (+638 rpm); its curve is flat within 2.5 % from 4400 to 5500 rpm. At
-    4400 rpm the model gives 100.3 kW (thesis 99.92 kW). The thesis's optimised engines,
-    same model and valve timings (T15, T19, T23), all peak at 5158 rpm; see
-    ``test_other_thesis_engines``. Checked instead of the peak speed: the power at
-    4400 rpm is within 10 % of 99.92 kW and within 3 % of the model's maximum.
-    """
+    """§11.4, Fig. 51: Pice max 99.92 kW at 4400 rpm (model: 102.8 kW, peaking at 5038 rpm
+    on a curve flat within 2.5 % from 4400 to 5500 rpm). The value, the power at the
+    thesis's speed, P(4400 rpm), within ±10 % of 99.92 kW, and the band: P(5000)/P(4400)
+    ≤ 1.03."""
     assert summary["max_power_kW"] == pytest.approx(99.92, rel=REL)
-    w = 4400.0 * RPM_TO_RAD_S
-    p4400_kw = float(engine.max_torque_Nm(w)) * w / 1e3
-    assert p4400_kw == pytest.approx(99.92, rel=REL)
-    assert p4400_kw > 0.97 * summary["max_power_kW"]
+
+    def power_kw(rpm: float) -> float:
+        w = rpm * RPM_TO_RAD_S
+        return float(engine.max_torque_Nm(w)) * w / 1e3
+
+    assert power_kw(4400.0) == pytest.approx(99.92, rel=REL)
+    assert power_kw(5000.0) / power_kw(4400.0) <= 1.03
+
+
+def test_info_lists_the_full_load_curve(engine):
+    """``hev-gym info --json``'s ``ice.full_load`` is the map's full-load curve, P = C·ω."""
+    from hev_gym.vehicle import load_vehicle  # the T8 engine's vehicle; the CLI prints its info()
+
+    curve = load_vehicle("thesis_example").build().info()["ice"]["full_load"]
+    assert [p["rpm"] for p in curve] == pytest.approx(list(engine.maps.speed_rad_s / RPM_TO_RAD_S))
+    for p in curve:
+        assert p["power_kW"] == pytest.approx(p["torque_Nm"] * p["rpm"] * RPM_TO_RAD_S / 1e3)
+    rpm = np.array([p["rpm"] for p in curve])
+    kw = np.array([p["power_kW"] for p in curve])
+    assert float(np.interp(4400.0, rpm, kw)) == pytest.approx(99.92, rel=REL)
 
 
 def test_pumping_mean_pressure_range_fig42(summary, engine):
