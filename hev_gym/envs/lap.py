@@ -201,7 +201,7 @@ class HEVLapEnv(gym.Env):
 
     In the endurance stint the driver's speed trace does not depend on the split, the
     final SOC is priced and the window binds, so the split is the decision: the DP
-    (``agents.dp.solve_lap_dp``) beats every constant split by ≥ 10 % and A-ECMS beats them
+    (``agents.dp.solve_lap_dp``) beats every constant split by about 10–15 % and A-ECMS beats them
     too (tested on four tracks). ``control="full"`` with ``objective="thesis"`` is time
     against energy: where to lift, coast, regenerate and deploy.
 
