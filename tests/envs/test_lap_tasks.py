@@ -150,3 +150,15 @@ def test_the_driver_races_without_chatter():
     cap = u.pedal.grip_force_N / u.pedal.max_brake_force_N
     assert kb.max() == pytest.approx(cap, rel=1e-9)
     assert np.mean(kb[kb > 0] >= 0.9 * cap) > 0.2
+
+
+def test_the_charge_sustaining_return_prices_fuel_electric_energy_and_the_soc_deviation():
+    env = gym.make("HEVLap-v0", chassis="point", objective="charge_sustaining")
+    total, info = episode_return(env, ConstantSplitPolicy(env, 0.0))
+    u = env.unwrapped
+    assert info["failure"] is None and "lap_time_s" in info
+    per_g = 1000.0 / GASOLINE_LHV_J_KG
+    grams = (info["fuel_g"] + lap_module.CHARGE_SUSTAINING_S * info["Ee_J"] * per_g
+             + 10.0 * abs(info["soc"] - u.soc_init) * u.design.battery.energy_J * per_g)
+    assert total == pytest.approx(-grams, rel=1e-9)
+    assert info["reward_terms"]["soc_terminal"] < 0.0
