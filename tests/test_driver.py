@@ -72,7 +72,7 @@ def test_throttle_ramps_by_ka_up_to_kmax_on_an_open_road():  # (14)
     p = pedal(DriverDesign(ka_per_s=2.0, kmax=0.8))
     got = [p.pedals(10.0, 300.0, 1e4, 0.1)[0] for _ in range(6)]
     np.testing.assert_allclose(got, [0.2, 0.4, 0.6, 0.8, 0.8, 0.8], rtol=1e-12)
-    assert p.pedals(10.0, 300.0, 1e4, 0.1)[1] == 0.0
+    assert p.pedals(10.0, 300.0, 1e4, 0.1)[1] == 0.0  # exactly: the throttle branch sets no brake
 
 
 def test_the_brake_point_is_the_braking_distance_plus_the_security_distance_at_vturn():
@@ -81,12 +81,12 @@ def test_the_brake_point_is_the_braking_distance_plus_the_security_distance_at_v
     lrs = brake_point_m(p, v, r)
     # outside the brake point (by more than the entry hysteresis): no brake
     k, kb = p.pedals(v, lrs + 5.0, r, 0.01)
-    assert kb == 0.0
+    assert kb == 0.0  # exactly: the throttle branch sets no brake
     # inside it: decisive braking at the full deceleration of (12), within the grip cap
     p.reset()
     k, kb = p.pedals(v, lrs - 5.0, r, 0.01)
-    assert k == 0.0 and 0.95 * KB_MAX <= kb <= KB_MAX
-    assert p.state[kernel.PEDAL_BRAKING] == 1.0
+    assert k == 0.0 and 0.95 * KB_MAX <= kb <= KB_MAX  # k exactly 0: the brake branch cuts it
+    assert p.state[kernel.PEDAL_BRAKING] == 1.0  # a flag, not a derived float
 
 
 def test_braking_holds_until_vturn_then_releases_without_chatter():

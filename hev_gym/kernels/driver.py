@@ -223,15 +223,19 @@ def turn_speed_m_s(dt_tab: DriverTables, turn_radius_m: float) -> float:
 
 
 @jit
-def braking_envelope_m_s(dt_tab: DriverTables, roadside_m: float, turn_radius_m: float,
-                         v_turn: float) -> float:
-    """Return the highest speed [m/s] from which full braking (12) still reaches vturn with
-    the security distance (13) at vturn, Lsecu(vturn), left before the roadside Lrs
-    straight ahead: the brake point is where vx exceeds it."""
-    a = deceleration_m_s2(dt_tab)
-    room = roadside_m - security_distance_m(dt_tab, v_turn, turn_radius_m)
-    room = room if room > 0.0 else 0.0
-    return math.sqrt(v_turn * v_turn + 2.0 * a * room)
+def braking_room_m(dt_tab: DriverTables, roadside_m: float, turn_radius_m: float,
+                   v_turn: float) -> float:
+    """Return the road [m] left for braking to vturn: Lrs less the security distance (13)
+    at vturn, Lsecu(vturn) (negative once the car is inside that reserve)."""
+    return roadside_m - security_distance_m(dt_tab, v_turn, turn_radius_m)
+
+
+@jit
+def braking_envelope_m_s(dt_tab: DriverTables, room_m: float, v_turn: float) -> float:
+    """Return the highest speed [m/s] from which full braking (12) still reaches vturn within
+    ``room_m`` (:func:`braking_room_m`): the brake point is where vx exceeds it."""
+    room = room_m if room_m > 0.0 else 0.0
+    return math.sqrt(v_turn * v_turn + 2.0 * deceleration_m_s2(dt_tab) * room)
 
 
 @jit
@@ -257,14 +261,14 @@ def pedals(dt_tab: DriverTables, pedal_state: np.ndarray, speed_m_s: float, road
     """
     v = speed_m_s
     v_turn = turn_speed_m_s(dt_tab, turn_radius_m)  # (15)
-    envelope = braking_envelope_m_s(dt_tab, roadside_m, turn_radius_m, v_turn)
+    room = braking_room_m(dt_tab, roadside_m, turn_radius_m, v_turn)
+    envelope = braking_envelope_m_s(dt_tab, room, v_turn)
     braking = pedal_state[PEDAL_BRAKING] != 0.0
     if braking and v <= v_turn:  # the turn's speed is reached: off the brake
         braking = False
     elif not braking and v > v_turn and v > envelope + BRAKE_ENTRY_M_S:  # the brake point
         braking = True
     if braking:  # (16b): the constant deceleration that reaches vturn with Lsecu(vturn) left
-        room = roadside_m - security_distance_m(dt_tab, v_turn, turn_radius_m)
         if room < MIN_ROADSIDE_M:  # already inside the reserve (the turn tightens ahead):
             room = max(roadside_m, MIN_ROADSIDE_M)  # (16b) over the whole of Lrs
         kb = dt_tab.mass_kg * (v * v - v_turn * v_turn) / (2.0 * room) / dt_tab.max_brake_force_N

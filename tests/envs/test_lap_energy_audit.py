@@ -131,7 +131,7 @@ def test_each_loss_has_its_sign_and_the_chassis_its_zeros(chassis):
         ["loss_tyre_radial_J", "loss_suspension_J", "loss_steering_J"] if chassis == "point"
         else ["loss_integration_J"])
     for k in zero:
-        assert audit[k] == 0.0, k
+        assert audit[k] == 0.0, k  # exactly: no term books into these keys on this chassis
 
 
 @pytest.mark.parametrize("chassis", ["point", "mujoco"])

@@ -35,6 +35,7 @@ def episode_return(env, policy) -> tuple[float, dict]:
 
 def test_the_default_is_the_endurance_stint():
     u = gym.make("HEVLap-v0").unwrapped
+    # exact: constants and design values as written, nothing derived
     assert u.objective == "endurance" and lap_module.ENDURANCE_STINT_KM == 20.0
     assert u.laps == 22 == round(20_000.0 / u.track.length_m)  # the 900-m reference track
     assert u.design.driver.kmax == lap_module.ENDURANCE_KMAX
@@ -42,7 +43,7 @@ def test_the_default_is_the_endurance_stint():
     assert u.design.psd.kp == lap_module.ENDURANCE_PSD_KP
     assert u.soc_floor == pytest.approx(u.soc_init - lap_module.ENDURANCE_SOC_WINDOW)
     thesis = gym.make("HEVLap-v0", objective="thesis").unwrapped
-    assert thesis.laps == 1 and thesis.soc_floor < 0 and thesis.design.driver.kmax == 1.0
+    assert thesis.laps == 1 and thesis.soc_floor < 0 and thesis.design.driver.kmax == 1.0  # as written
     assert math.isinf(thesis.design.driver.pace_kmh)
 
 
