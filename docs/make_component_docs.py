@@ -921,6 +921,40 @@ def etm_figures() -> list[Figure]:
     def pct(model: float, thesis: float) -> str:
         return f"{100 * (model / thesis - 1):+.1f} %"
 
+    # the bus: the thesis's winding (nc turns of SCu) and the same copper rewound to the most
+    # turns whose voltages stay in linear modulation (MotorDesign.rewound)
+    n_bus = motor.bus_turns_per_coil
+    bus_motor = MotorDesign().rewound(n_bus).build(max_shaft_speed_rad_s=7500 * RPM_TO_RAD_S, bus_voltage_V=600.0)
+    wv = w[1:]
+    u_thesis = motor.operating_point(motor.max_torque_Nm_at(wv), wv)
+    u_bus = bus_motor.operating_point(bus_motor.max_torque_Nm_at(wv), wv)
+    torque_gap = float(np.max(np.abs(u_bus.torque_Nm - u_thesis.torque_Nm)))
+
+    def bus_voltage():
+        plt = _plt()
+        fig, ax = plt.subplots(figsize=(7, 3.8))
+        rpm_v = _rpm(wv)
+        ax.semilogy(rpm_v, u_thesis.modulation_index, "r-", lw=2,
+                    label=f"thesis winding, nc = {motor.turns_per_coil} × {motor.design.wire_section_mm2:g} mm²")
+        ax.semilogy(rpm_v, u_bus.modulation_index, "g-", lw=2,
+                    label=f"same copper, nc = {n_bus} × {bus_motor.design.wire_section_mm2:g} mm²")
+        ax.axhline(motor.bus_phase_voltage_limit_V / 600.0, color="k", ls="--", lw=1.2,
+                   label="linear modulation Ubus/√6 (245 V at 600 V)")
+        ax.set_xlabel("motor speed [rpm]")
+        ax.set_ylabel("Uph/Ubus on the envelope [-]")
+        ax.set_ylim(0.05, 10)
+        ax2 = ax.twinx()
+        ax2.plot(rpm_v, u_thesis.torque_Nm, "b-", lw=3, alpha=0.4, label=f"torque, nc = {motor.turns_per_coil}")
+        ax2.plot(rpm_v, u_bus.torque_Nm, "b:", lw=1.5, label=f"torque, nc = {n_bus}")
+        ax2.set_ylabel("shaft torque [N·m]", color="b")
+        ax2.set_ylim(0, 700)
+        h1, l1 = ax.get_legend_handles_labels()
+        h2, l2 = ax2.get_legend_handles_labels()
+        ax.legend(h1 + h2, l1 + l2, loc="lower left", fontsize=7)
+        ax.set_title("T4 motor: phase voltage against the 600 V bus")
+        ax.grid(alpha=0.3, which="both")
+        return fig
+
     w5 = np.asarray(T5_RPM) * RPM_TO_RAD_S
     op5 = motor.operating_point(motor.max_torque_Nm_at(w5), w5)
     losses5 = {k: np.asarray(v, dtype=float) / 1e3 for k, v in motor.loss_components_W(op5.torque_Nm, w5).items()}
@@ -974,6 +1008,18 @@ def etm_figures() -> list[Figure]:
             f"Pbus,rated {s['rated_bus_power_kW']:.1f} kW (thesis 163, {pct(s['rated_bus_power_kW'], 163.0)}), "
             f"Ibus,rated {s['rated_bus_current_A']:.0f} A (thesis 272, {pct(s['rated_bus_current_A'], 272.0)}).",
             envelope,
+        ),
+        Figure(
+            "etm_bus_voltage.png",
+            "Phase voltage of the T4 motor over its envelope against the bus's linear-modulation limit",
+            f"Uph/Ubus on the envelope (600 V bus) — checks the VSI (57) against the bus: the thesis's "
+            f"winding (nc = {motor.turns_per_coil}) needs {motor.voltage_limit_V:.0f} V RMS per phase "
+            f"(m̂ = {motor.rated_modulation_index:.2f}; the limit is Ubus/√6 = "
+            f"{motor.bus_phase_voltage_limit_V:.0f} V), the same copper as {n_bus} turns of "
+            f"{bus_motor.design.wire_section_mm2:g} mm² needs {bus_motor.voltage_limit_V:.0f} V "
+            f"(m̂ = {bus_motor.rated_modulation_index:.2f}); the two envelopes differ by at most "
+            f"{torque_gap:.1e} N·m.",
+            bus_voltage,
         ),
         Figure(
             "etm_t5_t6.png",

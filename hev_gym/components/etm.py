@@ -45,6 +45,16 @@ Reading of the thesis (details and reasons in ``docs/deviations/etm.md``):
   flux linkage (:data:`THESIS_AMPLITUDE_FACTOR`); the T4 motor then gives 569 N·m
   (T16 830 vs 857, T24 418 vs 416). The cost is a back-EMF √2 above the coil's RMS
   value; power balance stays exact. Set the constant to 1 for the strict reading.
+* **The bus fixes the turn count, not the machine.** The printed winding (nc = 23 turns
+  of 12 mm² for T4) needs 2.2 kV RMS per phase, beyond the Ubus/√6 of linear modulation;
+  no connection of a phase's coils needs less than one coil's voltage. The same copper as
+  fewer turns of a larger section (:meth:`MotorDesign.rewound`) has the same torque,
+  losses, temperatures and bus power at n'/nc of the voltage; each motor reports the most
+  turns that fit (``bus_turns_per_coil``: 2 for T4).
+* **Zws (159)** is the equivalent insulation layer over the slot walls, the S slots in
+  parallel (9.3e-4 K/W for T4). The thesis's T6 implies 0.24 K/W, its printed number
+  summed over the slots in series (``slot_reading="thesis"``, for validation); that is an
+  insulation layer four times the slot's depth.
 
 Sign convention: torque > 0 motoring, < 0 generating; speed ≥ 0. Bus power > 0 is drawn
 from the DC bus. Energy audit, exact to float precision:
@@ -185,6 +195,16 @@ END_WINDING_AIR_SPEED_M_S = 7.5
 
 VSI_EFFICIENCY = 0.95
 """ηVSI [-] (57): 0.95 motoring, 1/0.95 generating."""
+
+LINEAR_MODULATION_LIMIT = 1.0 / math.sqrt(6.0)
+"""Largest RMS phase voltage per bus volt in linear modulation [-]: space-vector PWM
+synthesises a phase-voltage amplitude of Ubus/√3, i.e. Ubus/√6 RMS (245 V at 600 V). The
+thesis's (57) is a power balance only and states no voltage limit."""
+
+SLOT_READINGS = ("model", "thesis")
+"""Readings of the winding-to-stator resistance Zws (159): ``"model"`` (the product's) and
+``"thesis"`` (the number behind the thesis's T6, for validation; see
+:func:`winding_to_stator_resistance_K_W`)."""
 
 TEMPERATURE_CAP_C = 1000.0
 """Temperature reported where the winding-resistance loop runs away (no finite fixed
@@ -430,10 +450,30 @@ class MotorDesign:
             + MAGNET_DENSITY_KG_M3 * self.magnet_volume_m3
         )
 
+    def rewound(self, turns_per_coil: int) -> MotorDesign:
+        """Return this design with ``turns_per_coil`` turns of the same copper per slot.
+
+        The wire section becomes nc·SCu/n' (n' parallel strands or a thicker conductor), so
+        nc'·SCu' = nc·SCu and (133) gives exactly n' turns. Ampere-turns, copper volume and
+        masses (150), (58), the copper loss (148) at a given torque and every temperature are
+        unchanged; currents scale by nc/n', inductances (137) by (n'/nc)², the flux linkage
+        (42) and all voltages by n'/nc. This is how a winding is fitted to its bus voltage.
+        """
+        n = require_int("turns_per_coil", turns_per_coil, 1, self.turns_per_coil)
+        return MotorDesign(
+            pole_pairs=self.pole_pairs,
+            rotor_length_m=self.rotor_length_m,
+            inner_rotor_radius_m=self.inner_rotor_radius_m,
+            magnet_thickness_m=self.magnet_thickness_m,
+            outer_stator_radius_m=self.outer_stator_radius_m,
+            wire_section_mm2=self.turns_per_coil * self.wire_section_mm2 / n,
+        )
+
     def build(
         self,
         max_shaft_speed_rad_s: float = 7500.0 * RPM_TO_RAD_S,
         bus_voltage_V: float = 600.0,
+        slot_reading: str = "model",
     ) -> Motor:
         """Return the runtime motor for a top shaft speed and DC-bus voltage (cached).
 
@@ -441,7 +481,12 @@ class MotorDesign:
             max_shaft_speed_rad_s: ωsh,Max [rad/s]; the vehicle passes ωt,Max/ig,6 (50).
                 The base speed is ωb = ωsh,Max/3 (50).
             bus_voltage_V: Ubus [V], for the bus current and the modulation index (57).
+            slot_reading: the reading of Zws (159), ``"model"`` (every vehicle) or
+                ``"thesis"`` (the T6 validation only; see
+                :func:`winding_to_stator_resistance_K_W`).
         """
+        if slot_reading not in SLOT_READINGS:
+            raise ValueError(f"etm: slot_reading={slot_reading!r}; allowed: {', '.join(SLOT_READINGS)}")
         require_range(
             "etm.max_shaft_speed_rad_s",
             max_shaft_speed_rad_s,
@@ -451,7 +496,7 @@ class MotorDesign:
             unit="rad/s",
         )
         require_range("etm.bus_voltage_V", bus_voltage_V, 0.0, None, low_open=True, unit="V")
-        return _build_motor(self, float(max_shaft_speed_rad_s), float(bus_voltage_V))
+        return _build_motor(self, float(max_shaft_speed_rad_s), float(bus_voltage_V), slot_reading)
 
 
 def _chord(radius_m: float, angle_rad: float) -> float:
@@ -568,7 +613,32 @@ class _Constants:
     g_shf: float  # 1/Zshf (156)
 
 
-def _constants(d: MotorDesign) -> _Constants:
+def winding_to_stator_resistance_K_W(d: MotorDesign, reading: str = "model") -> float:
+    """Return Zws [K/W], the conduction resistance between the winding and the stator (159).
+
+    ``"model"`` (the product's reading): (159) prints 0.25·Sslot/(Lslot·lr·κCu,Fe), which has
+    units of m·K/W. It is read as the equivalent-layer resistance of slot-insulation models
+    (Boglietti et al., IEEE Trans. Ind. Appl. 44(4), 2008): a layer of equivalent thickness
+    (1 - fill)·Sslot/Lslot = 0.25·Sslot/Lslot over each slot wall Lslot·lr, with the S slots
+    as parallel paths: Zws = 0.25·Sslot/(κCu,Fe·Lslot²·lr·S), 9.3e-4 K/W for T4.
+
+    ``"thesis"``: the printed expression's number taken as K/W per slot, with the S slots in
+    series, S·0.25·Sslot/(Lslot·lr·κCu,Fe) = 0.242 K/W for T4 (259× the model's). The thesis's
+    T5 losses and T6 temperatures imply Zws = 0.240 ± 0.001 K/W at all three of its speeds,
+    which is this number. It is physically impossible: for T4 it is an insulation layer of
+    equivalent thickness 0.24 K/W × κCu,Fe × S·Lslot·lr ≈ 0.21 m, four times the slot's
+    depth. Kept for the T6 validation (``MotorDesign.build(slot_reading="thesis")``).
+    """
+    if reading not in SLOT_READINGS:
+        raise ValueError(f"etm: slot_reading={reading!r}; allowed: {', '.join(SLOT_READINGS)}")
+    l_slot = d.slot_perimeter_m
+    per_slot = (1.0 - SLOT_FILL_FACTOR) * d.slot_area_m2 / (SLOT_CONDUCTIVITY_W_MK * l_slot * d.rotor_length_m)
+    if reading == "thesis":
+        return per_slot * d.n_slots  # [m·K/W] read as K/W, S slots in series
+    return per_slot / (l_slot * d.n_slots)  # equivalent layer over the slot walls, S in parallel
+
+
+def _constants(d: MotorDesign, slot_reading: str = "model") -> _Constants:
     """Return the design constants of the model: winding, magnets, losses, thermal network."""
     lr = d.rotor_length_m
     rsh = SHAFT_RADIUS_M
@@ -599,14 +669,7 @@ def _constants(d: MotorDesign) -> _Constants:
     z_sy = math.log(d.outer_stator_radius_m / rms) / (
         2 * math.pi * STATOR_STEEL_CONDUCTIVITY_W_MK * lr
     )  # (158), Zsy
-    # (159): insulation layer of equivalent thickness 0.25·Sslot/Lslot over each slot wall
-    # Lslot·lr, the S slots in parallel
-    l_slot = d.slot_perimeter_m
-    z_ws = (
-        (1.0 - SLOT_FILL_FACTOR)
-        * d.slot_area_m2
-        / (SLOT_CONDUCTIVITY_W_MK * l_slot**2 * lr * d.n_slots)
-    )
+    z_ws = winding_to_stator_resistance_K_W(d, slot_reading)  # (159)
     h_wa = 15.5 * (0.29 * END_WINDING_AIR_SPEED_M_S + 1.0)  # (160)
     s_wa = 2 * math.pi * ris * 2 * BEARING_WIDTH_M  # (160)
     z_wa = 1.0 / (h_wa * s_wa)  # (160)
@@ -760,6 +823,39 @@ def _solve_temperatures(c: _Constants, copper_coeffs, q_sfe, q_rfe, g_ag):
     )
     t[runaway] = TEMPERATURE_CAP_C
     return t.T
+
+
+def network_temperatures_C(
+    design: MotorDesign,
+    copper_W: ArrayLike,
+    stator_iron_W: ArrayLike,
+    rotor_iron_W: ArrayLike,
+    speed_rad_s: ArrayLike,
+    slot_reading: str = "model",
+) -> np.ndarray:
+    """Return the node temperatures (Tw, Tstator, TPM, Trotor, Tshaft) [°C], shape (5, n),
+    of the thermal network (143)-(147) for imposed losses.
+
+    The losses are held fixed (no winding-resistance or magnet-flux coupling); only the
+    air-gap properties of Zag (153) follow the temperatures, to their fixed point. The
+    friction and windage loss leaves at the case, as in the runtime model. This is the
+    network the runtime solve uses, for checking it against losses given from outside
+    (the thesis's T5 with its T6).
+    """
+    c = _constants(design, slot_reading)
+    q_cu, q_s, q_r, w = (
+        np.asarray(a, dtype=float).ravel()
+        for a in np.broadcast_arrays(copper_W, stator_iron_W, rotor_iron_W, speed_rad_s)
+    )
+    temps = np.full((5, q_cu.size), AMBIENT_C)
+    for _ in range(_FIXED_POINT_MAX_ITER):
+        g_ag = _gap_conductance(c, w, 0.5 * (temps[1] + temps[2]))
+        solved = _solve_temperatures(c, (q_cu, np.zeros_like(q_cu)), q_s, q_r, g_ag)
+        converged = np.max(np.abs(solved - temps)) < _FIXED_POINT_TOL_K
+        temps = solved
+        if converged:
+            break
+    return temps
 
 
 def _gap_conductance(c: _Constants, speed_rad_s, air_C):
@@ -980,6 +1076,11 @@ class Motor:
         rated_bus_power_W: bus power at (Ce,Max,0, ωb) [W] (T4 Pbus,rated).
         rated_bus_current_A: its bus current [A] (T4 Ibus,rated).
         voltage_limit_V: RMS phase voltage of the rated point, the flux-weakening limit (51).
+        rated_modulation_index: voltage_limit_V/Ubus [-], the largest Uph/Ubus of the map.
+        bus_phase_voltage_limit_V: Ubus/√6 [V RMS], the linear-modulation limit of the VSI.
+        bus_turns_per_coil: the most turns per coil whose voltages stay within that limit with
+            the same copper (see :meth:`MotorDesign.rewound`); 0 if even one turn exceeds it.
+            Torque, losses, temperatures and bus power do not depend on the turn count.
         bus_voltage_V: Ubus [V].
         turns_per_coil: nc [-] (133).
         n_coils: S/2 [-].
@@ -987,16 +1088,21 @@ class Motor:
     """
 
     def __init__(
-        self, design: MotorDesign, max_shaft_speed_rad_s: float, bus_voltage_V: float
+        self,
+        design: MotorDesign,
+        max_shaft_speed_rad_s: float,
+        bus_voltage_V: float,
+        slot_reading: str = "model",
     ) -> None:
         self.design = design
+        self.slot_reading = slot_reading
         self.max_speed_rad_s = float(max_shaft_speed_rad_s)
         self.base_speed_rad_s = self.max_speed_rad_s / 3.0  # (50)
         self.bus_voltage_V = float(bus_voltage_V)
         self.turns_per_coil = design.turns_per_coil
         self.n_coils = design.n_coils
         self.mass_kg = design.mass_kg
-        c = _constants(design)
+        c = _constants(design, slot_reading)
         self._c = c
         rated = _steady_state(
             c,
@@ -1032,6 +1138,12 @@ class Motor:
         self.voltage_limit_V = float(
             math.hypot(self._rated["ud_V"], self._rated["uq_V"])
         )  # (51), ε = 1
+        # the bus: the flux-weakening voltage is the largest phase voltage of the whole map
+        self.rated_modulation_index = self.voltage_limit_V / self.bus_voltage_V  # Uph/Ubus (57)
+        self.bus_phase_voltage_limit_V = LINEAR_MODULATION_LIMIT * self.bus_voltage_V
+        self.bus_turns_per_coil = int(
+            math.floor(self.turns_per_coil * self.bus_phase_voltage_limit_V / self.voltage_limit_V * (1 + _NC_TOL))
+        )
         rated_losses = (
             self._rated["copper_W"]
             + self._rated["stator_iron_W"]
@@ -1303,10 +1415,15 @@ class Motor:
             "mass_kg": float(self.mass_kg),
             "rated_bus_power_kW": float(self.rated_bus_power_W / 1e3),
             "rated_bus_current_A": float(self.rated_bus_current_A),
+            "rated_phase_voltage_V": float(self.voltage_limit_V),
+            "rated_modulation_index": float(self.rated_modulation_index),
+            "bus_turns_per_coil": int(self.bus_turns_per_coil),
         }
 
 
 @functools.lru_cache(maxsize=64)
-def _build_motor(design: MotorDesign, max_shaft_speed_rad_s: float, bus_voltage_V: float) -> Motor:
-    """Return the cached runtime motor of a design, top speed and bus voltage."""
-    return Motor(design, max_shaft_speed_rad_s, bus_voltage_V)
+def _build_motor(
+    design: MotorDesign, max_shaft_speed_rad_s: float, bus_voltage_V: float, slot_reading: str = "model"
+) -> Motor:
+    """Return the cached runtime motor of a design, top speed, bus voltage and Zws reading."""
+    return Motor(design, max_shaft_speed_rad_s, bus_voltage_V, slot_reading)

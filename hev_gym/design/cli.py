@@ -33,7 +33,7 @@ def add_optimize_parser(subparsers: Any) -> argparse.ArgumentParser:
     p.add_argument("--alpha", type=float, default=None,
                    help="αFO of (120), required (thesis T13: 100 economical, 1 neutral, 0.01 sportive)")
     p.add_argument("--params", default="thesis125", metavar="NAMES",
-                   help="comma-separated dotted names, presets (thesis125, all) or the group "
+                   help="comma-separated dotted names, presets (thesis125, thesis125_battery_driver, all) or the group "
                         f"{RATIO_GROUP}; NAME=LOW:HIGH sets a range (default thesis125, the six of (125))")
     p.add_argument("--generations", type=int, default=30, metavar="G",
                    help="generation budget; the §3.2 stopping rules may end earlier (default 30)")

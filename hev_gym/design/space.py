@@ -218,9 +218,29 @@ PRESETS: dict[str, tuple[str, ...]] = {
         "etm.inner_rotor_radius_m",
         "etm.wire_section_mm2",
     ),
+    # (125) plus the battery (§9) and the driver (§4.3): the thesis's eco, neutral and sport
+    # optima (T16/T20/T24) differ in Ubat,0, Qbat,0, ka, kmax, ksecu, kturn and kv, which (125)
+    # does not list; their bounds are those of PARAMETERS (each note cites T16/T20/T24)
+    "thesis125_battery_driver": (
+        "ice.displacement_cc",
+        "gearbox.min_shift_rpm",
+        "gearbox.max_shift_rpm",
+        "etm.outer_stator_radius_m",
+        "etm.inner_rotor_radius_m",
+        "etm.wire_section_mm2",
+        "battery.open_circuit_voltage_V",
+        "battery.total_cell_capacity_Ah",
+        "driver.ka_per_s",
+        "driver.kmax",
+        "driver.ksecu",
+        "driver.kturn_m",
+        "driver.kv_per_s",
+    ),
     "all": tuple(PARAMETERS),
 }
-"""Named parameter sets: ``thesis125`` is p_optim of (125); ``all`` every parameter above."""
+"""Named parameter sets: ``thesis125`` is p_optim of (125); ``thesis125_battery_driver`` adds
+the battery and driver parameters in which the thesis's optima differ; ``all`` every parameter
+above."""
 
 GROUPS: dict[str, tuple[str, ...]] = {RATIO_GROUP: RATIO_NAMES}
 """Names that stand for several parameters (the gear ratios)."""

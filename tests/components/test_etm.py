@@ -419,8 +419,12 @@ def test_summary_keys_and_types(motor):
         "mass_kg",
         "rated_bus_power_kW",
         "rated_bus_current_A",
+        "rated_phase_voltage_V",
+        "rated_modulation_index",
+        "bus_turns_per_coil",
     ]
     assert isinstance(s["turns_per_coil"], int) and isinstance(s["n_coils"], int)
+    assert isinstance(s["bus_turns_per_coil"], int)
     assert s["rated_bus_current_A"] == pytest.approx(s["rated_bus_power_kW"] * 1e3 / 600.0)
 
 

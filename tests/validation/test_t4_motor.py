@@ -95,3 +95,46 @@ def test_t6_magnet_temperature_profile(t4):
     assert np.all(np.diff(op.magnet_C) > 0.0)
     assert op.magnet_C == pytest.approx(np.array([79.6, 126.4, 168.3]), rel=0.25)
     assert np.all(op.rotor_C <= op.magnet_C) and np.all(op.shaft_C <= op.rotor_C)
+
+
+# --------------------------------------------------------------------------- the bus (VSI, (57))
+# The thesis's one-coil winding needs 2.2 kV RMS per phase at the rated point (m̂ = 3.67 on
+# 600 V); the VSI's linear modulation allows Ubus/√6 = 245 V. The same copper wound as fewer
+# turns of a larger section gives the same machine at a lower voltage, so the T4 targets above
+# stand and the bus limit fixes only the turn count (docs/deviations/etm.md).
+
+
+def test_t4_thesis_winding_exceeds_the_bus(t4):
+    assert t4.rated_modulation_index == pytest.approx(2201.0 / 600.0, rel=0.05)
+    assert t4.voltage_limit_V > t4.bus_phase_voltage_limit_V
+    assert t4.bus_phase_voltage_limit_V == pytest.approx(600.0 / np.sqrt(6.0))
+
+
+def test_t4_rewound_for_the_bus_is_the_same_machine(t4):
+    n = t4.bus_turns_per_coil
+    assert n == 2  # 2201 V × 2/23 = 191 V ≤ 245 V < 2201 V × 3/23 = 287 V
+    bus = t4.design.rewound(n).build(max_shaft_speed_rad_s=7500 * RPM_TO_RAD_S, bus_voltage_V=600.0)
+    assert bus.turns_per_coil == n
+    assert bus.design.wire_section_mm2 == pytest.approx(23 * 12.0 / n)
+    assert bus.voltage_limit_V <= bus.bus_phase_voltage_limit_V
+    assert bus.voltage_limit_V == pytest.approx(t4.voltage_limit_V * n / 23, rel=1e-9)
+    # every T4 target, and the maps, unchanged to solver precision
+    for key in ("max_torque_Nm", "max_power_W", "rated_bus_power_W", "rated_bus_current_A", "mass_kg"):
+        assert getattr(bus, key) == pytest.approx(getattr(t4, key), rel=1e-9), key
+    w = np.linspace(0.05, 1.0, 12) * t4.max_speed_rad_s
+    for frac in (-1.0, 0.3, 1.0):
+        tq = frac * t4.max_torque_Nm_at(w)
+        assert bus.losses_W(tq, w) == pytest.approx(t4.losses_W(tq, w), rel=1e-6)
+        assert bus.temperatures_C(tq, w)[0] == pytest.approx(t4.temperatures_C(tq, w)[0], rel=1e-6)
+        op = bus.operating_point(tq, w)
+        assert np.all(op.modulation_index <= bus.bus_phase_voltage_limit_V / 600.0 * (1 + 1e-9))
+
+
+def test_rewound_keeps_the_copper():
+    d = MotorDesign()
+    with pytest.raises(ValueError, match="turns_per_coil"):
+        d.rewound(24)
+    for n in (1, 5, 11, 23):
+        r = d.rewound(n)
+        assert r.turns_per_coil == n
+        assert r.copper_volume_m3 == pytest.approx(d.copper_volume_m3, rel=1e-12)
