@@ -939,7 +939,7 @@ def etm_figures() -> list[Figure]:
         ax.semilogy(rpm_v, u_bus.modulation_index, "g-", lw=2,
                     label=f"same copper, nc = {n_bus} × {bus_motor.design.wire_section_mm2:g} mm²")
         ax.axhline(motor.bus_phase_voltage_limit_V / 600.0, color="k", ls="--", lw=1.2,
-                   label="linear modulation Ubus/√6 (245 V at 600 V)")
+                   label="linear modulation √3/(2√2) (§10.1, 367 V at 600 V)")
         ax.set_xlabel("motor speed [rpm]")
         ax.set_ylabel("Uph/Ubus on the envelope [-]")
         ax.set_ylim(0.05, 10)
@@ -1014,7 +1014,7 @@ def etm_figures() -> list[Figure]:
             "Phase voltage of the T4 motor over its envelope against the bus's linear-modulation limit",
             f"Uph/Ubus on the envelope (600 V bus) — checks the VSI (57) against the bus: the thesis's "
             f"winding (nc = {motor.turns_per_coil}) needs {motor.voltage_limit_V:.0f} V RMS per phase "
-            f"(m̂ = {motor.rated_modulation_index:.2f}; the limit is Ubus/√6 = "
+            f"(m̂ = {motor.rated_modulation_index:.2f}; the limit is √3/(2√2)·Ubus = "
             f"{motor.bus_phase_voltage_limit_V:.0f} V), the same copper as {n_bus} turns of "
             f"{bus_motor.design.wire_section_mm2:g} mm² needs {bus_motor.voltage_limit_V:.0f} V "
             f"(m̂ = {bus_motor.rated_modulation_index:.2f}); the two envelopes differ by at most "

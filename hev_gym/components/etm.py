@@ -46,11 +46,11 @@ Reading of the thesis (details and reasons in ``docs/deviations/etm.md``):
   (T16 830 vs 857, T24 418 vs 416). The cost is a back-EMF √2 above the coil's RMS
   value; power balance stays exact. Set the constant to 1 for the strict reading.
 * **The bus fixes the turn count, not the machine.** The printed winding (nc = 23 turns
-  of 12 mm² for T4) needs 2.2 kV RMS per phase, beyond the Ubus/√6 of linear modulation;
+  of 12 mm² for T4) needs 2.2 kV RMS per phase, beyond linear modulation (§10.1: 367 V);
   no connection of a phase's coils needs less than one coil's voltage. The same copper as
   fewer turns of a larger section (:meth:`MotorDesign.rewound`) has the same torque,
   losses, temperatures and bus power at n'/nc of the voltage; each motor reports the most
-  turns that fit (``bus_turns_per_coil``: 2 for T4).
+  turns that fit (``bus_turns_per_coil``: 3 for T4).
 * **Zws (159)** is the equivalent insulation layer over the slot walls, the S slots in
   parallel (9.3e-4 K/W for T4). The thesis's T6 implies 0.24 K/W, its printed number
   summed over the slots in series (``slot_reading="thesis"``, for validation); that is an
@@ -196,10 +196,11 @@ END_WINDING_AIR_SPEED_M_S = 7.5
 VSI_EFFICIENCY = 0.95
 """ηVSI [-] (57): 0.95 motoring, 1/0.95 generating."""
 
-LINEAR_MODULATION_LIMIT = 1.0 / math.sqrt(6.0)
-"""Largest RMS phase voltage per bus volt in linear modulation [-]: space-vector PWM
-synthesises a phase-voltage amplitude of Ubus/√3, i.e. Ubus/√6 RMS (245 V at 600 V). The
-thesis's (57) is a power balance only and states no voltage limit."""
+LINEAR_MODULATION_LIMIT = math.sqrt(3.0) / (2.0 * math.sqrt(2.0))
+"""m̂VSI,max [-]: the thesis's linear-modulation limit of m̂VSI = Uph/Ubus (57), √3/(2√2) =
+0.612 (§10.1; the default of ``PowerElectronicsDesign.max_modulation``), 367 V at 600 V. It is
+sinusoidal PWM's line-to-line RMS ratio; for the phase RMS voltage the strict limit is
+Ubus/√6 (space-vector PWM, 0.408), which changes the turn count that fits, not the motor."""
 
 SLOT_READINGS = ("model", "thesis")
 """Readings of the winding-to-stator resistance Zws (159): ``"model"`` (the product's) and
@@ -1077,7 +1078,7 @@ class Motor:
         rated_bus_current_A: its bus current [A] (T4 Ibus,rated).
         voltage_limit_V: RMS phase voltage of the rated point, the flux-weakening limit (51).
         rated_modulation_index: voltage_limit_V/Ubus [-], the largest Uph/Ubus of the map.
-        bus_phase_voltage_limit_V: Ubus/√6 [V RMS], the linear-modulation limit of the VSI.
+        bus_phase_voltage_limit_V: m̂VSI,max·Ubus [V RMS], the VSI's linear-modulation limit.
         bus_turns_per_coil: the most turns per coil whose voltages stay within that limit with
             the same copper (see :meth:`MotorDesign.rewound`); 0 if even one turn exceeds it.
             Torque, losses, temperatures and bus power do not depend on the turn count.

@@ -18,6 +18,7 @@ import numpy as np
 import pytest
 
 from hev_gym.components.etm import MotorDesign
+from hev_gym.components.power_electronics import PowerElectronicsDesign
 from hev_gym.constants import RPM_TO_RAD_S
 
 
@@ -99,7 +100,7 @@ def test_t6_magnet_temperature_profile(t4):
 
 # --------------------------------------------------------------------------- the bus (VSI, (57))
 # The thesis's one-coil winding needs 2.2 kV RMS per phase at the rated point (m̂ = 3.67 on
-# 600 V); the VSI's linear modulation allows Ubus/√6 = 245 V. The same copper wound as fewer
+# 600 V); linear modulation (§10.1) allows m̂ ≤ √3/(2√2), 367 V. The same copper wound as fewer
 # turns of a larger section gives the same machine at a lower voltage, so the T4 targets above
 # stand and the bus limit fixes only the turn count (docs/deviations/etm.md).
 
@@ -107,12 +108,12 @@ def test_t6_magnet_temperature_profile(t4):
 def test_t4_thesis_winding_exceeds_the_bus(t4):
     assert t4.rated_modulation_index == pytest.approx(2201.0 / 600.0, rel=0.05)
     assert t4.voltage_limit_V > t4.bus_phase_voltage_limit_V
-    assert t4.bus_phase_voltage_limit_V == pytest.approx(600.0 / np.sqrt(6.0))
+    assert t4.bus_phase_voltage_limit_V == pytest.approx(600.0 * PowerElectronicsDesign().max_modulation)
 
 
 def test_t4_rewound_for_the_bus_is_the_same_machine(t4):
     n = t4.bus_turns_per_coil
-    assert n == 2  # 2201 V × 2/23 = 191 V ≤ 245 V < 2201 V × 3/23 = 287 V
+    assert n == 3  # 2201 V × 3/23 = 287 V ≤ 367 V < 2201 V × 4/23 = 383 V
     bus = t4.design.rewound(n).build(max_shaft_speed_rad_s=7500 * RPM_TO_RAD_S, bus_voltage_V=600.0)
     assert bus.turns_per_coil == n
     assert bus.design.wire_section_mm2 == pytest.approx(23 * 12.0 / n)
