@@ -111,8 +111,35 @@ def _f(v: float) -> str:
     return repr(float(v))
 
 
-def build_mjcf(setup: ChassisSetup, options: ChassisOptions, physics_dt_s: float) -> str:
-    """Return the MJCF XML string of the chassis (see the module docstring)."""
+@dataclass(frozen=True)
+class SceneParts:
+    """Visual-only MJCF fragments that replace the plain floor and car of the physics model.
+
+    The rendering model (``hev_gym.chassis.scene``) is the physics model with these parts:
+    the same bodies, joints, inertials and actuators in the same order, so that a physics
+    state (``qpos``) places it exactly; every geom here is visual only (contype =
+    conaffinity = 0, the inertials are explicit). The physics model itself never carries
+    them, so that simulating costs nothing more when no frame is drawn.
+
+    Attributes:
+        head: ``<visual>`` / ``<statistic>`` elements (lighting, offscreen buffer size).
+        assets: ``<asset>`` content (textures, materials, the track's meshes).
+        world: ``<worldbody>`` content before the car (ground, road, lights, cameras).
+        body: geoms of the chassis body (the car's bodywork).
+        wheel: geoms of each wheel body, its spin axis along y (tyre, rim, spokes).
+    """
+
+    head: str = ""
+    assets: str = ""
+    world: str = ""
+    body: str = ""
+    wheel: str = ""
+
+
+def build_mjcf(setup: ChassisSetup, options: ChassisOptions, physics_dt_s: float,
+               scene: SceneParts | None = None) -> str:
+    """Return the MJCF XML string of the chassis (see the module docstring); with ``scene``
+    that of the rendering model (same bodies and joints, the scene's visual geoms)."""
     s = setup
     lay = model_layout(setup, options)
     travel = options.suspension_travel_m
@@ -132,9 +159,10 @@ def build_mjcf(setup: ChassisSetup, options: ChassisOptions, physics_dt_s: float
             f'<joint name="spin_{name}" type="hinge" axis="0 1 0" armature="{_f(armature)}"/>'
             f'<inertial pos="0 0 0" mass="{_f(s.tire_mass_kg)}" '
             f'diaginertia="{_f(0.5 * wheel_j)} {_f(wheel_j)} {_f(0.5 * wheel_j)}"/>'
-            f'<geom type="cylinder" size="{_f(radius)} 0.12" zaxis="0 1 0" '
-            f'contype="0" conaffinity="0" rgba="0.1 0.1 0.1 1"/>'
-            f"</body>"
+            + (scene.wheel if scene is not None else
+               f'<geom type="cylinder" size="{_f(radius)} 0.12" zaxis="0 1 0" '
+               f'contype="0" conaffinity="0" rgba="0.1 0.1 0.1 1"/>')
+            + "</body>"
         )
         if front:
             inner = (
@@ -167,31 +195,44 @@ def build_mjcf(setup: ChassisSetup, options: ChassisOptions, physics_dt_s: float
         f'kv="{_f(options.steer_damping_Nm_s_rad)}"/>'
         for n in CORNER_NAMES[:2]
     )
+    if scene is None:
+        # visual only (contacts are disabled): a chequered road plane, sky and a sun
+        head = ""
+        assets = (
+            '<texture name="grid" type="2d" builtin="checker" rgb1="0.32 0.34 0.36" '
+            'rgb2="0.42 0.44 0.46" width="512" height="512"/>'
+            '<texture name="sky" type="skybox" builtin="gradient" rgb1="0.55 0.7 0.9" rgb2="0.9 0.95 1" '
+            'width="256" height="256"/>'
+            '<material name="road" texture="grid" texrepeat="200 200"/>'
+        )
+        world = (
+            '<light name="sun" directional="true" pos="0 0 50" dir="-0.3 -0.3 -1" diffuse="0.9 0.9 0.9"/>'
+            '<geom name="floor" type="plane" size="2000 2000 0.1" material="road" contype="0" '
+            'conaffinity="0" group="1"/>'
+        )
+        body = (
+            f'<geom type="box" size="{_f(0.5 * length)} {_f(0.5 * s.track_front_m + 0.1)} 0.35" '
+            f'pos="0 0 0.1" contype="0" conaffinity="0" rgba="0.2 0.3 0.7 0.6"/>'
+        )
+    else:
+        head, assets, world, body = scene.head, scene.assets, scene.world, scene.body
     return (
         '<mujoco model="hev_gym_chassis">'
         '<compiler angle="radian" inertiafromgeom="false"/>'
         f'<option timestep="{_f(physics_dt_s)}" integrator="implicitfast" '
         f'gravity="0 0 {_f(-GRAVITY_M_S2)}">'
         '<flag contact="disable" autoreset="disable"/></option>'
-        # visual only (contacts are disabled): a chequered road plane, sky and a sun
-        '<asset><texture name="grid" type="2d" builtin="checker" rgb1="0.32 0.34 0.36" '
-        'rgb2="0.42 0.44 0.46" width="512" height="512"/>'
-        '<texture name="sky" type="skybox" builtin="gradient" rgb1="0.55 0.7 0.9" rgb2="0.9 0.95 1" '
-        'width="256" height="256"/>'
-        '<material name="road" texture="grid" texrepeat="200 200"/></asset>'
-        "<worldbody>"
-        '<light name="sun" directional="true" pos="0 0 50" dir="-0.3 -0.3 -1" diffuse="0.9 0.9 0.9"/>'
-        '<geom name="floor" type="plane" size="2000 2000 0.1" material="road" contype="0" '
-        'conaffinity="0" group="1"/>'
-        f'<body name="chassis" pos="0 0 {_f(s.cg_height_m)}">'
+        + head
+        + f"<asset>{assets}</asset>"
+        + "<worldbody>"
+        + world
+        + f'<body name="chassis" pos="0 0 {_f(s.cg_height_m)}">'
         '<freejoint name="root"/>'
         f'<inertial pos="{_f(x_s)} 0 {_f(z_s)}" mass="{_f(lay.sprung_mass_kg)}" '
         f'diaginertia="{_f(ixx)} {_f(iyy)} {_f(izz)}"/>'
-        f'<geom type="box" size="{_f(0.5 * length)} {_f(0.5 * s.track_front_m + 0.1)} 0.35" '
-        f'pos="0 0 0.1" contype="0" conaffinity="0" rgba="0.2 0.3 0.7 0.6"/>'
+        + body
         + "".join(corners)
         + "</body></worldbody>"
         f"<actuator>{actuators}</actuator>"
         "</mujoco>"
     )
-
