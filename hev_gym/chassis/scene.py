@@ -50,6 +50,8 @@ EDGE_LINE_M = (0.12, 0.27)
 POST_EVERY_M = 100.0
 SCALE_BLOCK_M = 10.0
 SCALE_BLOCKS = 5
+TOP_MARKER_M = 7.0
+"""Radius of the disc above the car that the top view shows [m]."""
 CHASE_DISTANCE_M = 9.0
 CHASE_ELEVATION_DEG = -18.0
 
@@ -291,6 +293,10 @@ def car_parts(chassis: MujocoChassis) -> tuple[str, str]:
         f'pos="{_f(half_len + 0.05)} 0 {_f(z_floor + 0.1)}" rgba="0.95 0.95 0.95 1" {vis}/>'
         f'<geom name="wing" type="box" size="0.18 {_f(half_w)} 0.03" '
         f'pos="{_f(-half_len + 0.1)} 0 {_f(z_floor + 0.62)}" rgba="0.1 0.1 0.1 1" {vis}/>'
+        # the top camera's marker (group 3, shown by the top view only): the car is a few
+        # pixels long when the whole track is in view
+        f'<geom name="top_marker" type="cylinder" size="{_f(TOP_MARKER_M)} 0.05" pos="0 0 3" '
+        'rgba="1 0.85 0.1 0.9" contype="0" conaffinity="0" group="3"/>'
     )
     wheel = (
         f'<geom type="cylinder" size="{_f(r)} 0.11" zaxis="0 1 0" rgba="0.08 0.08 0.08 1" {vis}/>'
@@ -345,6 +351,8 @@ class TrackScene:
         self.chase.distance = CHASE_DISTANCE_M
         self.chase.elevation = CHASE_ELEVATION_DEG
         self._top = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_CAMERA, "top")
+        self._top_option = mujoco.MjvOption()
+        self._top_option.geomgroup[3] = 1
 
     def render(self, qpos: np.ndarray, yaw_rad: float, camera: str = "chase") -> np.ndarray:
         """Return the (H, W, 3) uint8 frame of the car at ``qpos`` seen from ``camera``."""
@@ -358,7 +366,7 @@ class TrackScene:
             self.chase.azimuth = math.degrees(yaw_rad)
             self.renderer.update_scene(self.data, camera=self.chase)
         else:
-            self.renderer.update_scene(self.data, camera=self._top)
+            self.renderer.update_scene(self.data, camera=self._top, scene_option=self._top_option)
         return np.asarray(self.renderer.render(), dtype=np.uint8).copy()
 
     def geom_names(self) -> list[str]:

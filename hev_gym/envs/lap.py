@@ -16,6 +16,8 @@ from hev_gym.constants import GASOLINE_LHV_J_KG, GRAVITY_M_S2, RAD_S_TO_RPM
 from hev_gym.driver import PedalController, SteeringController
 from hev_gym.envs.lifecycle import STEP_AFTER_END, STEP_BEFORE_RESET, ResetNeeded, copyable_state
 from hev_gym.envs.observations import POWERTRAIN_OBS_NAMES
+from hev_gym.envs.render import CAMERAS as RENDER_CAMERAS
+from hev_gym.envs.render import check_render_size
 from hev_gym.kernels import lap as kl
 from hev_gym.kernels.driveline import driveline_tables
 from hev_gym.kernels.driver import DriverTables, join_driver_tables
@@ -310,10 +312,18 @@ class HEVLapEnv(gym.Env):
     | `max_time_s` | `240·laps` | truncation |
     | `pace_kmh` | `None` | the driver's pace cap [km/h]; endurance 50, else none |
     | `render_mode` | `None` | `rgb_array`, `human` |
+    | `render_camera` | `"chase"` | `chase` (behind the car), `top` (the whole track) |
+    | `hud` | `True` | draw the HUD (speed, gear, SOC, engine and motor power, split u, lap clock) over `rgb_array` frames |
+    | `render_size` | `(480, 360)` | (width, height) of the frames [px], even, 64–1920 |
 
-    ``human`` shows MuJoCo's viewer (MuJoCo chassis) or a window of the ``rgb_array``
-    frame (point chassis); without a usable display it draws the frames offscreen and
-    warns once (never ends the process).
+    ``rgb_array`` frames: with the MuJoCo chassis, the track in MuJoCo (road mesh, edge
+    lines, kerbs, start/finish line, 100 m posts, a 50 m scale) and the car with steered,
+    spinning wheels, built when the first frame is drawn (the physics model is never
+    changed: rendering does not alter a lap's results); with the point chassis, or where
+    OpenGL does not work, a top-down image of the same track with the trace coloured by
+    speed and the car. ``human`` shows MuJoCo's viewer (MuJoCo chassis) or a window of the
+    ``rgb_array`` frame (point chassis); without a usable display it draws the frames
+    offscreen and warns once (never ends the process).
 
     ## Version History
 
@@ -337,11 +347,15 @@ class HEVLapEnv(gym.Env):
         max_time_s: float | None = None,
         pace_kmh: float | None = None,
         render_mode: str | None = None,
+        render_camera: str = "chase",
+        hud: bool = True,
+        render_size: tuple[int, int] = (480, 360),
     ) -> None:
         self._init_kwargs = dict(
             vehicle=vehicle, track=track, control=control, chassis=chassis, objective=objective,
             alpha=alpha, laps=laps, decision_dt=decision_dt, inner_dt=inner_dt, soc_init=soc_init,
             max_time_s=max_time_s, pace_kmh=pace_kmh, render_mode=render_mode,
+            render_camera=render_camera, hud=hud, render_size=render_size,
         )
         if control not in CONTROL_MODES:
             raise unknown_name_error("control mode", control, CONTROL_MODES)
@@ -351,6 +365,11 @@ class HEVLapEnv(gym.Env):
             raise unknown_name_error("objective", objective, OBJECTIVES)
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise unknown_name_error("render_mode", render_mode, self.metadata["render_modes"])
+        if not isinstance(render_camera, str) or render_camera not in RENDER_CAMERAS:
+            raise unknown_name_error("render_camera", str(render_camera), RENDER_CAMERAS)
+        if not isinstance(hud, (bool, np.bool_)):
+            raise ValueError(f"hud={hud!r} must be True or False (draw the HUD over rgb_array frames)")
+        render_size = check_render_size(render_size)
         endurance = objective == "endurance"
         track_obj = load_track(track)
         if laps is None:
@@ -394,6 +413,9 @@ class HEVLapEnv(gym.Env):
         self.soc_floor = self.soc_init - ENDURANCE_SOC_WINDOW if endurance else -1.0
         """The SOC below which the episode fails (``soc_floor``; -1: no floor)."""
         self.render_mode = render_mode
+        self.render_camera = render_camera
+        self.hud = bool(hud)
+        self.render_size = render_size
         self.obs_names = list(OBS_NAMES)
 
         n_act = {"split": 1, "driver": 1, "full": 2}[control]

@@ -17,7 +17,7 @@ from gymnasium.error import ResetNeeded as GymnasiumResetNeeded
 STEP_BEFORE_RESET = "step() called before reset(); call reset() before step()"
 STEP_AFTER_END = "step() called after the episode ended; call reset() before step()"
 
-RENDER_RESOURCES = ("_renderer", "_camera", "_viewer", "_window")
+RENDER_RESOURCES = ("_renderer", "_camera", "_viewer", "_window", "_top_down")
 """Attributes holding rendering resources: never copied, reopened when the copy renders."""
 RENDER_PROBES = ("_gl_failed",)
 """Attributes recording whether offscreen OpenGL works here: probed again by a copy."""
