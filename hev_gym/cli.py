@@ -154,7 +154,12 @@ def run_lap(vehicle: str, track: str, policy: str, chassis: str, alpha: float, s
     row, trace = run_episode(env, pol, seed=0)
     row["policy"] = policy
     if plots:
-        figures.lap_figures(env, trace, Path(plots), prefix=f"{design.name}_{env.unwrapped.track.name}")
+        from hev_gym.report import build_report, write_run_record
+
+        prefix = f"{design.name}_{env.unwrapped.track.name}"
+        figures.lap_figures(env, trace, Path(plots), prefix=prefix)
+        write_run_record(env, row, trace, plots, prefix)
+        build_report(plots)
     return row, env, trace
 
 
@@ -194,7 +199,12 @@ def cmd_cycle(args: argparse.Namespace) -> int:
     row, trace = run_episode(env, pol, seed=0)
     row["policy"] = args.policy
     if args.plots:
-        figures.cycle_figures(env, trace, Path(args.plots), prefix=f"{design.name}_{row['cycle']}")
+        from hev_gym.report import build_report, write_run_record
+
+        prefix = f"{design.name}_{row['cycle']}"
+        figures.cycle_figures(env, trace, Path(args.plots), prefix=prefix)
+        write_run_record(env, row, trace, args.plots, prefix)
+        build_report(args.plots)
     if args.json:
         print(json.dumps(row, indent=2))
     else:
@@ -261,7 +271,8 @@ def build_parser() -> argparse.ArgumentParser:
     lap.add_argument("--alpha", type=float, default=1.0, help="αFO of (120)")
     lap.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a design parameter")
     lap.add_argument("--json", action="store_true", help="print the SPEC §6 JSON row")
-    lap.add_argument("--plots", metavar="DIR", help="write the lap figures of SPEC §8 here")
+    lap.add_argument("--plots", metavar="DIR",
+                     help="write the lap figures of SPEC §8, the run's record (*.lap.json) and report.html here")
     lap.set_defaults(func=cmd_lap)
     cyc = sub.add_parser("cycle", help="run a drive cycle of HEVCycle-v0")
     cyc.add_argument("--vehicle", default="thesis_neutral", help="bundled name or TOML path")
@@ -269,17 +280,22 @@ def build_parser() -> argparse.ArgumentParser:
     cyc.add_argument("--policy", default="aecms", help="aecms, ecms, rule, dp or a saved SB3 model (.zip)")
     cyc.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a design parameter")
     cyc.add_argument("--json", action="store_true", help="print the SPEC §6 JSON row")
-    cyc.add_argument("--plots", metavar="DIR", help="write the speed/SOC trace and operating-point maps here")
+    cyc.add_argument("--plots", metavar="DIR",
+                     help="write the speed/SOC trace and operating-point maps, the run's record (*.cycle.json) and report.html here")
     cyc.set_defaults(func=cmd_cycle)
     from hev_gym.bench import add_bench_parser
     from hev_gym.compare import add_compare_parser
     from hev_gym.design.cli import add_optimize_parser
     from hev_gym.perf_cli import add_perf_parser
+    from hev_gym.report import add_report_parser
+    from hev_gym.video import add_video_parser
 
     add_perf_parser(sub)
     add_optimize_parser(sub)
     add_compare_parser(sub)
     add_bench_parser(sub)
+    add_video_parser(sub)
+    add_report_parser(sub)
     demo = sub.add_parser("demo", help="the `make demo` job: A-ECMS laps, table and figures")
     demo.add_argument("--plots", metavar="DIR", default="figures")
     demo.add_argument("--track", default="reference")

@@ -341,7 +341,8 @@ def add_compare_parser(subparsers: Any) -> argparse.ArgumentParser:
     p.add_argument("--ecms-s", type=float, default=None, help="fixed ECMS s (default: tuned)")
     p.add_argument("--json", action="store_true", help="print the JSON list of SPEC §6 rows")
     p.add_argument("--plots", metavar="DIR", default=None,
-                   help="write speed/SOC and operating-point figures of every policy to DIR")
+                   help="write speed/SOC and operating-point figures of every policy, the comparison's "
+                        "record (*.compare.json) and report.html to DIR")
     p.add_argument("--no-progress", dest="progress", action="store_false",
                    help="print no progress on stderr (by default: a line per policy and the DP's bar)")
     p.set_defaults(func=cmd_compare)
@@ -372,8 +373,14 @@ def cmd_compare(args: argparse.Namespace) -> int:
         env = _make_env(args.vehicle, args.cycle, args.track, getattr(args, "chassis", "mujoco"),
                         getattr(args, "objective", None))
         shown = {r["policy"]: traces[r["policy"]] for r in rows if r["policy"] in traces}
-        paths = compare_figures(shown, env, args.plots, prefix=str(args.cycle or args.track))
-        print(f"hev-gym compare: wrote {len(paths)} figures to {args.plots}", file=sys.stderr)
+        from hev_gym.report import build_report, write_compare_record
+
+        prefix = str(args.cycle or args.track)
+        paths = compare_figures(shown, env, args.plots, prefix=Path(prefix).stem)
+        write_compare_record(env, rows, shown, args.plots, Path(prefix).stem)
+        report = build_report(args.plots)
+        print(f"hev-gym compare: wrote {len(paths)} figures, the comparison's record and {report.name} "
+              f"to {args.plots}", file=sys.stderr)
     if args.json:
         print(json.dumps(rows, indent=2))
     else:

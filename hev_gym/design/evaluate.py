@@ -34,7 +34,7 @@ LAP_TIME_LIMIT_S = 240.0
 """HEVLap-v0's default time limit of one lap (``max_time_s=None``) [s]; the penalty of an
 unbuildable candidate uses it (a test keeps it equal to the env's)."""
 
-RESULT_KEYS = ("FO", "lap_time_s", "energy_MJ", "completed", "failure", "wall_s", "distance_m", "error")
+RESULT_KEYS = ("FO", "lap_time_s", "energy_MJ", "completed", "failure", "wall_s", "distance_m", "error", "lap")
 
 
 def check_policy(policy: str) -> str:
@@ -133,7 +133,9 @@ def evaluate_candidate(
         dict with ``FO``, ``lap_time_s`` (None unless completed), ``energy_MJ`` (Et + Ee,
         None if unbuildable), ``completed``, ``failure`` (None, an env failure,
         ``unbuildable`` or ``simulation_error``), ``wall_s``, ``distance_m`` and
-        ``error`` (the message of an unbuildable candidate or a simulation error).
+        ``error`` (the message of an unbuildable candidate or a simulation error) and
+        ``lap`` (the lap's time, distance, position and speed every second, for the
+        report; None without a finished rollout).
 
     Raises:
         ValueError: bad arguments of the loop itself (policy, chassis, alpha, base vehicle).
@@ -156,7 +158,7 @@ def evaluate_candidate(
     try:
         pol = make_policy(policy, env)  # a model that cannot be loaded is the loop's error
         try:
-            row, _ = run_episode(env, pol, seed=seed)
+            row, trace = run_episode(env, pol, seed=seed)
         except (ValueError, ArithmeticError) as e:
             u = env.unwrapped
             return _result(_penalty(u, alpha, float(u.distance_m)), None, _energy_MJ(u), False,
@@ -169,8 +171,11 @@ def evaluate_candidate(
     if not math.isfinite(fo):  # never tell CMA-ES a NaN
         fo = _penalty(env.unwrapped, alpha, float(row["distance_m"]))
         failure = failure or "instability"
+    from hev_gym.report import candidate_lap
+
     return _result(fo, row["lap_time_s"], float(row["energy_MJ"]), bool(row["completed"]),
-                   failure, time.perf_counter() - t0, float(row["distance_m"]), None)
+                   failure, time.perf_counter() - t0, float(row["distance_m"]), None,
+                   candidate_lap(trace, env.unwrapped.decision_dt))
 
 
 def _penalty(env, alpha: float, distance_m: float) -> float:
@@ -185,6 +190,7 @@ def _energy_MJ(env) -> float:
     return (e["fuel"] + e["electrochemical"]) / 1e6
 
 
-def _result(fo, lap_time_s, energy_MJ, completed, failure, wall_s, distance_m, error) -> dict[str, Any]:
+def _result(fo, lap_time_s, energy_MJ, completed, failure, wall_s, distance_m, error,
+            lap=None) -> dict[str, Any]:
     return dict(zip(RESULT_KEYS, (float(fo), lap_time_s, energy_MJ, completed, failure, wall_s,
-                                  distance_m, error), strict=True))
+                                  distance_m, error, lap), strict=True))

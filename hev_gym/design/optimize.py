@@ -591,6 +591,10 @@ def _finish(space, base, history, gens, reason, out: Path, alpha, chassis, polic
         "alpha": float(alpha), "stop_reason": reason, "generations_run": len(gens),
         "base_FO": history[0]["FO"], "best": best_row,
     })
+    if figures:
+        from hev_gym.report import build_report
+
+        files["report"] = build_report(out, title=f"hev-gym design run: αFO = {alpha:g}")
     return OptimizeResult(
         best_FO=float(best_row["FO"]), best_params=dict(best_row["params"]), best_row=best_row,
         best_design=best_design, base_FO=float(history[0]["FO"]), history=history, generations=gens,
@@ -614,9 +618,13 @@ def _best_lap_figures(design, alpha, chassis, policy, track, seed, out: Path) ->
     from hev_gym.evaluate import run_episode
     from hev_gym.plots import lap_figures
 
+    from hev_gym.report import write_run_record
+
     env = make_lap_env(design, alpha, chassis, track)
     try:
-        _, trace = run_episode(env, make_policy(policy, env), seed=seed)
+        row, trace = run_episode(env, make_policy(policy, env), seed=seed)
+        row["policy"] = policy
+        write_run_record(env, row, trace, out, "best")
         return lap_figures(env, trace, out, prefix="best")
     finally:
         env.close()
