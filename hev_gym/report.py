@@ -411,8 +411,8 @@ def build_report(directory: str | Path, out: str | Path | None = None, title: st
             f"report: {directory} holds no run records (*.lap.json, *.cycle.json, *.compare.json from "
             "--plots, or history.json from optimize)"
         )
-    sections = [_group_html(g, k) for k, g in enumerate(groups)]
-    sections += [_design_html(rec, k) for k, rec in enumerate(found["design"])]
+    sections = [_design_html(rec, k) for k, rec in enumerate(found["design"])]
+    sections += [_group_html(g, k) for k, g in enumerate(groups)]
     title = title or f"hev-gym report: {directory.resolve().name}"
     page = (
         "<!DOCTYPE html><html lang=\"en\"><head><meta charset=\"utf-8\">"

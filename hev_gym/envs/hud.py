@@ -52,7 +52,7 @@ def _clock(t_s: float) -> str:
 def draw_hud(frame: np.ndarray, v: HudValues) -> np.ndarray:
     """Return a copy of the (H, W, 3) uint8 ``frame`` with the HUD drawn over it."""
     h, w = frame.shape[:2]
-    img = Image.fromarray(np.ascontiguousarray(frame[..., :3]), "RGB").convert("RGBA")
+    img = Image.fromarray(np.ascontiguousarray(frame[..., :3], dtype=np.uint8)).convert("RGBA")
     layer = Image.new("RGBA", img.size, (0, 0, 0, 0))
     d = ImageDraw.Draw(layer)
     u = h / 360.0  # the layout's unit: sizes scale with the frame
