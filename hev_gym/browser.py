@@ -9,6 +9,7 @@ downloaded: a missing binary is an error that names what to install.
 from __future__ import annotations
 
 import base64
+import contextlib
 import json
 import os
 import shutil
@@ -55,11 +56,20 @@ class Page:
         self._id = 0
 
     def __enter__(self) -> Page:
+        try:
+            return self._open()
+        except BaseException:
+            self.__exit__(None, None, None)
+            raise
+
+    def _open(self) -> Page:
         from websockets.sync.client import connect
 
+        binary = find_chromium()
+        self._stack = contextlib.ExitStack()
         self._profile = tempfile.TemporaryDirectory(prefix="hev-gym-chromium-")
         self._proc = subprocess.Popen(
-            [find_chromium(), "--headless", "--no-sandbox", "--disable-gpu", "--no-first-run",
+            [binary, "--headless", "--no-sandbox", "--disable-gpu", "--no-first-run",
              "--disable-extensions", "--remote-debugging-port=0", "--remote-allow-origins=*",
              f"--user-data-dir={self._profile.name}", f"--window-size={self.width},{self.height}",
              "about:blank"],
@@ -77,7 +87,7 @@ class Page:
                 time.sleep(0.1)
         if ws_url is None:
             raise RuntimeError("Chromium opened no page")
-        self._ws = connect(ws_url, max_size=None, open_timeout=self.timeout_s)
+        self._ws = self._stack.enter_context(connect(ws_url, max_size=None, open_timeout=self.timeout_s))
         for method in ("Runtime.enable", "Log.enable", "Page.enable"):
             self.send(method)
         self.send("Emulation.setDeviceMetricsOverride",
@@ -157,16 +167,22 @@ class Page:
         return p
 
     def __exit__(self, *exc: object) -> None:
-        try:
-            self._ws.close()
-        except Exception:  # noqa: BLE001
-            pass
-        self._proc.terminate()
-        try:
-            self._proc.wait(timeout=10)
-        except subprocess.TimeoutExpired:
-            self._proc.kill()
-            self._proc.wait()
-        if self._proc.stderr is not None:
-            self._proc.stderr.close()
-        self._profile.cleanup()
+        stack = getattr(self, "_stack", None)
+        if stack is not None:
+            try:
+                stack.close()
+            except Exception:  # noqa: BLE001 - the browser may already have closed the socket
+                pass
+        proc = getattr(self, "_proc", None)
+        if proc is not None:
+            proc.terminate()
+            try:
+                proc.wait(timeout=10)
+            except subprocess.TimeoutExpired:
+                proc.kill()
+                proc.wait()
+            if proc.stderr is not None:
+                proc.stderr.close()
+        profile = getattr(self, "_profile", None)
+        if profile is not None:
+            profile.cleanup()
