@@ -8,7 +8,7 @@ PIP := $(VENV)/bin/pip
 STAMP := $(VENV)/.installed
 FIGURES ?= figures
 
-.PHONY: demo test test-latest install bench lint clean check-readme
+.PHONY: demo test test-browser test-latest install bench lint clean check-readme gallery
 
 # constraints.txt pins every package to the versions make test last passed with, so a
 # fresh machine installs what CI tested; make test-latest installs unpinned instead.
@@ -26,6 +26,15 @@ demo: $(STAMP)
 
 test: $(STAMP)
 	MPLBACKEND=Agg $(PY) -m pytest tests
+
+# the report in headless Chromium (part of make test too); needs Debian's chromium package
+# (apt-get install -y chromium; .ci/run installs it)
+test-browser: $(STAMP)
+	MPLBACKEND=Agg $(PY) -m pytest tests/report/test_browser.py
+
+# the frames, GIF and report screenshot of README's gallery (docs/gallery/)
+gallery: $(STAMP)
+	MPLBACKEND=Agg $(PY) docs/make_gallery.py
 
 # for whoever upgrades: the newest releases the version ranges of pyproject.toml allow, in
 # a separate venv; if it passes, regenerate constraints.txt from it (see its header)

@@ -15,6 +15,7 @@ import os
 import shutil
 import subprocess
 import tempfile
+import threading
 import time
 import urllib.request
 from pathlib import Path
@@ -106,8 +107,18 @@ class Page:
                     raise RuntimeError(f"Chromium exited with code {self._proc.returncode} before it listened")
                 continue
             if "DevTools listening on ws://" in line:
+                # keep draining its log, or a full pipe would stall the browser
+                threading.Thread(target=self._drain, args=(self._proc.stderr,), daemon=True).start()
                 return int(line.split("ws://", 1)[1].split("/", 1)[0].rsplit(":", 1)[1])
         raise RuntimeError("Chromium did not open its DevTools port in time")
+
+    @staticmethod
+    def _drain(stream: Any) -> None:
+        try:
+            for _ in stream:
+                pass
+        except (OSError, ValueError):  # closed when the page is
+            pass
 
     def _record(self, msg: dict[str, Any]) -> None:
         method = msg.get("method")
@@ -181,8 +192,6 @@ class Page:
             except subprocess.TimeoutExpired:
                 proc.kill()
                 proc.wait()
-            if proc.stderr is not None:
-                proc.stderr.close()
         profile = getattr(self, "_profile", None)
         if profile is not None:
             profile.cleanup()
