@@ -101,7 +101,7 @@ def draw_hud(frame: np.ndarray, v: HudValues) -> np.ndarray:
     ux = int(bx0 + (max(-1.0, min(1.0, v.split)) + 1.0) / 2.0 * (bx1 - bx0))
     r = max(2, bar_h // 2 + 1)
     d.ellipse((ux - r, y + bar_h // 2 - r, ux + r, y + bar_h // 2 + r), fill=(255, 230, 60, 255))
-    d.text((bx1 + pad, y - int(2 * u)), f"{v.split:+.2f}", font=small, fill=TEXT)
+    d.text((bx1 + pad + r, y - int(2 * u)), f"{v.split:+.2f}", font=small, fill=TEXT)
 
     # SOC gauge
     gx0 = int(0.86 * w)
