@@ -1492,6 +1492,46 @@ def _obs_table(names: list[str], scale) -> list[str]:
     return lines
 
 
+RENDER_SECTION = (
+    '### Rendering (`render_mode="rgb_array"`)',
+    "",
+    "`env.render()` returns an (H, W, 3) uint8 frame of `render_size` (default 480 × 360):",
+    "",
+    "- **MuJoCo chassis**: the track in MuJoCo — the road as a mesh built from the centreline "
+    "and the width, white edge lines, a dashed centreline, red-and-white kerbs on the outside "
+    "of corners, the chequered start/finish line with its gantry, a post every 100 m (orange "
+    "every 500 m) and a 50 m scale of 10 m blocks beside the start — and the car (bodywork, "
+    "cabin; tyres, rims and spokes, so the front wheels' steering and every wheel's spin show). "
+    '`render_camera="chase"` (default) looks from behind and above the car along its heading; '
+    '`"top"` shows the whole track from above, the car under a yellow disc. The scene is a second '
+    "MuJoCo model, built at the first `render()`: the physics model is the same with and without "
+    "rendering (`tests/envs/test_render.py` steps both side by side), so nothing is paid and no "
+    "result changes when `render_mode` is None. Lighting (a headlight and a shadowless sun) reads "
+    "well in software OpenGL (EGL on Mesa, OSMesa); with no display, `import hev_gym` selects EGL.",
+    "- **Point chassis**, or where offscreen OpenGL does not work: a top-down image of the same "
+    "track (road, edge lines, kerbs, start/finish line, 100 m posts, a 50 m scale), the car's trace "
+    "coloured by speed and the car with its steered front wheels; `top` shows the whole track, "
+    "`chase` 110 m of ground around the car.",
+    "- **HUD** (`hud=True`, default; `hud=False` for bare frames), drawn with Pillow: speed and gear, "
+    "a bar per power path (engine: 0 to its maximum power; motor: to its rated power, motoring right "
+    "of zero in blue, regenerating left in green), the split u on [−1, 1], the SOC gauge and the lap "
+    "clock (lap k of n, time, distance).",
+    "",
+    "Bad values raise `ValueError` naming them: an unknown `render_camera` (with the allowed names), "
+    "a `hud` that is not a bool, a `render_size` that is not two even whole numbers in [64, 1920].",
+    "",
+    "`hev-gym video --vehicle V --track T --policy P --chassis C --out FILE.mp4` writes an MP4 "
+    "(H.264 through imageio-ffmpeg) of the episode, one frame per 0.1 s step (`--fps 10`: real "
+    "time), with a progress bar; `--camera`, `--no-hud`, `--size WxH`, `--max-seconds S`. "
+    "`hev-gym report DIR` writes one self-contained page (plotly.js inlined) of the records that "
+    "`lap --plots`, `cycle --plots`, `compare --plots` and `optimize --out` leave in DIR; "
+    "those commands write it themselves beside their PNGs.",
+    "",
+    "![the chase camera with the HUD](gallery/chase_hud.png) ![the top-down image](gallery/top_down.png)",
+)
+"""The rendering section of the envs page: HEVLap-v0's frames, the video and the report."""
+
+
 def envs_page() -> str:
     """Return docs/envs.md: docstrings, kwargs, spaces, observation names and info keys."""
     import gymnasium as gym
@@ -1500,6 +1540,7 @@ def envs_page() -> str:
     import hev_gym  # noqa: F401 - registers the ids
     from hev_gym.envs import cycle as cycle_mod
     from hev_gym.envs import lap as lap_mod
+    from hev_gym.envs.render import CAMERAS as RENDER_CAMERAS
     from hev_gym.envs.vector import HEVCycleVectorEnv
 
     lines = [
@@ -1538,7 +1579,8 @@ def envs_page() -> str:
         "Allowed values: `control` in " + ", ".join(f"`{c}`" for c in lap_mod.CONTROL_MODES)
         + "; `chassis` in " + ", ".join(f"`{c}`" for c in lap_mod.CHASSIS_KINDS)
         + "; `objective` in " + ", ".join(f"`{c}`" for c in lap_mod.OBJECTIVES)
-        + "; `render_mode` in " + ", ".join(f"`{c}`" for c in u.metadata["render_modes"]) + " or None.",
+        + "; `render_mode` in " + ", ".join(f"`{c}`" for c in u.metadata["render_modes"]) + " or None"
+        + "; `render_camera` in " + ", ".join(f"`{c}`" for c in RENDER_CAMERAS) + ".",
         "",
         "### Spaces (defaults, `control=\"split\"`)",
         "",
@@ -1568,6 +1610,8 @@ def envs_page() -> str:
         *_info_table(ep),
         "",
         "Reset info keys: " + ", ".join(f"`{k}`" for k in info0) + ".",
+        "",
+        *RENDER_SECTION,
         "",
         "### The env's docstring",
         "",

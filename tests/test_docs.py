@@ -193,12 +193,16 @@ def test_readme_quick_start_is_two_commands_and_has_the_results_block():
     assert "<!-- results:begin -->" in text and "<!-- results:end -->" in text
 
 
-def test_gallery_figures_are_small_pngs():
-    figs = re.findall(r"\]\((docs/gallery/[^)]+\.png)\)", README.read_text())
-    assert 3 <= len(figs) <= 8  # a gallery, not an album
+def test_gallery_figures_are_small_pngs_and_gifs():
+    figs = re.findall(r"\]\((docs/gallery/[^)]+\.(?:png|gif))\)", README.read_text())
+    assert 3 <= len(figs) <= 13  # a gallery, not an album
+    assert any(f.endswith(".gif") for f in figs)
     for f in figs:
         data = (ROOT / f).read_bytes()
-        assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) < 300_000, f
+        if f.endswith(".gif"):
+            assert data[:6] in (b"GIF87a", b"GIF89a") and len(data) < 1_000_000, f
+        else:
+            assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) < 300_000, f
 
 
 def test_readme_check_plans():

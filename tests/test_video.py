@@ -24,10 +24,8 @@ def test_video_writes_a_playable_mp4_with_a_frame_per_step(tmp_path, capsys, cha
     meta = next(reader)
     assert tuple(meta["size"]) == (160, 120)
     first = np.frombuffer(next(reader), dtype=np.uint8).reshape(120, 160, 3)
-    last = None
-    for last in reader:
-        pass
-    last = np.frombuffer(last, dtype=np.uint8).reshape(120, 160, 3)
+    *_, last_bytes = reader
+    last = np.frombuffer(last_bytes, dtype=np.uint8).reshape(120, 160, 3)
     assert first.std() > 5 and np.abs(first.astype(int) - last.astype(int)).mean() > 1  # the car moved
 
 

@@ -27,7 +27,7 @@ def add_optimize_parser(subparsers: Any) -> argparse.ArgumentParser:
         description=(
             "Optimise vehicle design parameters for FO = t_lap + αFO·sFO·√(Et + Ee) (thesis (120)) "
             "with CMA-ES (Part II ch. 3). Writes best.toml, history.csv/json, convergence.png, "
-            "the best lap's figures and a checkpoint every generation to --out."
+            "the best lap's figures, report.html and a checkpoint every generation to --out."
         ),
     )
     p.add_argument("--alpha", type=float, default=None,

@@ -333,15 +333,18 @@ def optimize(
         workers: local worker processes (1: evaluate in this process).
         ray: None, ``"local"``, ``"auto"`` or a Ray cluster address (see CandidateEvaluator).
         chassis: ``point`` (fast) or ``mujoco``.
-        out: output directory: checkpoint.pkl, history.csv/json, best.toml/json,
-            convergence.png and the best design's lap figures (``best_*.png``).
+        out: output directory: checkpoint.pkl, history.csv/json (history.json with each
+            candidate's lap), best.toml/json, convergence.png, the best design's lap figures
+            (``best_*.png``) and record (``best_*.lap.json``) and, with ``figures``,
+            report.html (:mod:`hev_gym.report`).
         resume: continue the run checkpointed in ``out`` (same settings; the generation
             budget, workers and Ray may change).
         base_vehicle: the vehicle whose other parameters the candidates keep.
         policy: ``aecms``, ``rule`` or a saved SB3 model path.
         track: the track of the laps.
         progress: show a tqdm progress bar (one step per generation, best FO so far).
-        figures: rerun the best design's lap and write its figures (``best_*.png``).
+        figures: rerun the best design's lap and write its figures (``best_*.png``) and
+            the run's report.html.
         evaluate: the function that scores one candidate (see CandidateEvaluator); the
             default is :func:`evaluate_candidate`, a wrapper may add caching or logging.
 
@@ -617,7 +620,6 @@ def _write_progress(space, history, gens, reason, out: Path, alpha) -> dict[str,
 def _best_lap_figures(design, alpha, chassis, policy, track, seed, out: Path) -> list[Path]:
     from hev_gym.evaluate import run_episode
     from hev_gym.plots import lap_figures
-
     from hev_gym.report import write_run_record
 
     env = make_lap_env(design, alpha, chassis, track)

@@ -1,8 +1,10 @@
 """Rendering of the envs: the frames, and where a display exists, the window.
 
-Frames (``rgb_array``, (H, W, 3) uint8, no display needed): HEVLap-v0 draws a MuJoCo
-offscreen chase camera where OpenGL works, else a top-down image of the track, the car and
-its trace; HEVCycle-v0 draws the cycle's speed trace with the car on it.
+Frames (``rgb_array``, (H, W, 3) uint8, no display needed): HEVLap-v0 draws the track
+scene of :mod:`hev_gym.chassis.scene` from its ``chase`` or ``top`` camera where offscreen
+OpenGL works (MuJoCo chassis), else a top-down image of the same track with the trace
+coloured by speed and the car (Pillow), and the HUD of :mod:`hev_gym.envs.hud` over either;
+HEVCycle-v0 draws the cycle's speed trace with the car on it.
 
 ``human`` shows the scene: MuJoCo's passive viewer for the MuJoCo chassis, a matplotlib
 window of the frame otherwise. Without a usable display — on Linux no ``DISPLAY`` or
