@@ -88,3 +88,24 @@ def test_a_broken_record_is_named_in_the_error(tmp_path):
     (tmp_path / "x.lap.json").write_text("{not json")
     with pytest.raises(ValueError, match=r"x\.lap\.json is not a run record"):
         build_report(tmp_path)
+
+
+def test_cycle_runs_and_a_cycle_comparison_share_a_section_with_the_cycle_trace(tmp_path):
+    import numpy as np
+
+    t = np.arange(0.0, 61.0)
+    v = np.interp(t, [0, 10, 40, 60], [0, 50, 50, 0])
+    csv = tmp_path / "short.csv"
+    csv.write_text("time_s,speed_kmh\n" + "\n".join(f"{a:g},{b:g}" for a, b in zip(t, v, strict=True)))
+    out = tmp_path / "runs"
+    assert main(["cycle", "--cycle", str(csv), "--policy", "rule", "--plots", str(out)]) == 0
+    assert main(["compare", "--cycle", str(csv), "--policies", "aecms,ecms", "--ecms-s", "2.5",
+                 "--plots", str(out), "--no-progress"]) == 0
+    assert (out / "short.compare.json").exists()
+    assert any(p.name.endswith(".cycle.json") for p in out.iterdir())
+    page = (out / "report.html").read_text()
+    assert page.count('<section class="run"') == 1  # one cycle, one vehicle
+    data = _plot_data(page, "traces-0")
+    for name in ("cycle", "rule", "aecms", "ecms"):
+        assert f'"name":"{name}"' in data
+    assert "RMSE km/h" in page
