@@ -35,7 +35,7 @@ from hev_gym.powertrain import LOSS_NAMES
 from hev_gym.vehicle import Vehicle, VehicleDesign, load_vehicle
 
 CONTROL_MODES = ("split", "driver", "full")
-OBJECTIVES = ("charge_sustaining", "thesis")
+OBJECTIVES = ("charge_sustaining", "soc_corrected", "thesis")
 KWARGS = (
     "vehicle",
     "cycle",
@@ -58,6 +58,13 @@ CHARGE_SUSTAINING_S = 2.5
 SOC_TERMINAL_WEIGHT = 10.0
 """Terminal SOC penalty of ``charge_sustaining``: 10× the fuel of the pack energy moved
 (as HEVLap-v0's), so ending off the initial SOC never pays."""
+SOC_CORRECTION_EFFICIENCY = 0.26
+"""Equivalent engine-to-battery efficiency η of ``objective="soc_corrected"``: each joule of
+electrochemical energy costs 1/(η·LHV) of fuel, and no terminal term is paid, so the return
+is minus the SOC-corrected fuel (SAE J1711-style, :func:`hev_gym.objective.soc_corrected_fuel_kg`)
+in grams, less the tracking term. 0.26 is the marginal efficiency the charge-sustaining DP
+finds for ``thesis_neutral`` on WLTC, UDDS, HWFET and NEDC (0.253–0.272, ``compare``'s
+``soc_correction_efficiency``): the price at which `compare` scores a run's SOC change."""
 TRACKING_WEIGHT_G_S_M2 = 1.0
 """Speed-tracking penalty of ``charge_sustaining`` [g of fuel per (m/s)²·s]. At the edge of
 the regulations' ±2 km/h band (0.56 m/s) it costs 0.31 g/s, the engine's fuel rate at a
@@ -392,13 +399,15 @@ class CycleBatch:
         book them (:func:`hev_gym.kernels.cycle.reward_rows`)."""
         thesis = objective == "thesis"
         names = kc.THESIS_TERMS if thesis else kc.CHARGE_SUSTAINING_TERMS
+        corrected = objective == "soc_corrected"
         out = np.empty((self.n, len(names)))
         total_m, worst = self._failure_scale(float(alpha))
         _reward_rows(
             self.cycle_tables, self.S, self.E, thesis, float(alpha), _flags(terminated, self.n),
             self.dt_s, self.soc_init, float(self.pack_energy_J), float(worst), float(total_m),
             TRACKING_WEIGHT_S_S_M2 if thesis else TRACKING_WEIGHT_G_S_M2,
-            CHARGE_SUSTAINING_S, SOC_TERMINAL_WEIGHT, GASOLINE_LHV_J_KG, out,
+            1.0 / SOC_CORRECTION_EFFICIENCY if corrected else CHARGE_SUSTAINING_S,
+            0.0 if corrected else SOC_TERMINAL_WEIGHT, GASOLINE_LHV_J_KG, out,
         )
         return names, out
 
@@ -539,7 +548,12 @@ class HEVCycleEnv(gym.Env):
 
     ``objective="charge_sustaining"`` (default), in grams of fuel: r = −(fuel burnt +
     2.5·electrochemical energy/LHV) − 1 g·s/m²·∫(v − v*)² dt, plus at the end
-    −10·|SOC_end − SOC_init|·E_pack/LHV. ``objective="thesis"``, in seconds: r = −(Δt +
+    −10·|SOC_end − SOC_init|·E_pack/LHV. ``objective="soc_corrected"``, in grams: r =
+    −(fuel burnt + electrochemical energy/(η·LHV)) − 1 g·s/m²·∫(v − v*)² dt with η =
+    :data:`SOC_CORRECTION_EFFICIENCY` (0.26) and no terminal term, so without the tracking
+    term the return is minus the SOC-corrected fuel in grams, the quantity ``compare`` ranks
+    cycles by (a dense reward whose every step is priced as the score is).
+    ``objective="thesis"``, in seconds: r = −(Δt +
     αFO·sFO·(√E(t+Δt) − √E(t))) − 0.1 s·s/m²·∫(v − v*)² dt, so without the tracking term
     the return is −FO of (120). ``fuel_empty`` adds a failure term. The reward always
     equals ``sum(info["reward_terms"].values())`` (every key is present every step).
@@ -569,7 +583,7 @@ class HEVCycleEnv(gym.Env):
     | `vehicle` | `"thesis_neutral"` | bundled name, TOML path or VehicleDesign |
     | `cycle` | `"WLTC"` | name (WLTC, WLTC3a, NEDC, UDDS, HWFET, FTP75), CSV path (time_s, speed_kmh), (t [s], v [m/s]) arrays or a DriveCycle |
     | `control` | `"split"` | `split`, `driver`, `full` |
-    | `objective` | `"charge_sustaining"` | `charge_sustaining`, `thesis` |
+    | `objective` | `"charge_sustaining"` | `charge_sustaining`, `soc_corrected`, `thesis` |
     | `alpha` | `1.0` | αFO of (120) |
     | `soc_init` | `0.6` | |
     | `dt` | `1.0` | s, env step |

@@ -299,7 +299,7 @@ def test_pickle_round_trip_gives_the_same_episode():
     assert np.array_equal(_rollout(env, 30), _rollout(clone, 30))
 
 
-@pytest.mark.parametrize("objective", ["charge_sustaining", "thesis"])
+@pytest.mark.parametrize("objective", ["charge_sustaining", "soc_corrected", "thesis"])
 def test_reward_is_sum_of_terms_and_ends_terminated_at_the_cycle_end(objective):
     env = make(objective=objective, control="split")
     info, speeds, rewards, sums = run_aecms(env)
@@ -326,6 +326,39 @@ def test_thesis_return_without_tracking_is_minus_fo():
             break
     assert total == pytest.approx(-info["FO"], rel=1e-12)
     assert info["FO"] > 60.0
+
+
+def test_soc_corrected_return_without_tracking_is_minus_the_soc_corrected_fuel():
+    """Every step prices the electrochemical energy at 1/(η·LHV) and no terminal term is
+    paid: the return is the SOC-corrected fuel of compare's formula, in grams (the battery's
+    SOC moves with its electrochemical energy, so the two agree to rounding)."""
+    from hev_gym.envs.cycle import SOC_CORRECTION_EFFICIENCY
+    from hev_gym.objective import soc_corrected_fuel_kg
+
+    env = make(objective="soc_corrected", control="split")
+    obs, _ = env.reset(seed=0)
+    total, ec_price = 0.0, 0.0
+    while True:
+        obs, r, term, _, info = env.step(np.array([-0.8], dtype=np.float32))  # charges
+        total += r - info["reward_terms"]["tracking"]
+        ec_price += info["reward_terms"]["electric_equivalent"]
+        assert info["reward_terms"]["soc_terminal"] == 0.0  # exact: the term is not paid
+        if term:
+            break
+    pack = float(env.unwrapped.design.battery.energy_J)
+    corrected_g = 1000.0 * soc_corrected_fuel_kg(info["fuel_g"] / 1000.0, 0.6, info["soc"], pack,
+                                                 SOC_CORRECTION_EFFICIENCY)
+    assert info["soc"] > 0.6 + 1e-4 and ec_price > 1.0  # the engine charged: a credit
+    assert -total == pytest.approx(corrected_g, rel=1e-9)
+    charge = make(objective="charge_sustaining", control="split")
+    obs, _ = charge.reset(seed=0)
+    while True:
+        obs, r, term, _, info_cs = charge.step(np.array([-0.8], dtype=np.float32))
+        if term:
+            break
+    # same physics, different prices: the charge-sustaining run pays the terminal term
+    assert info_cs["fuel_g"] == pytest.approx(info["fuel_g"], rel=1e-12)
+    assert info_cs["reward_terms"]["soc_terminal"] < 0.0
 
 
 def test_energy_audit_short_cycle_with_aecms():
