@@ -61,9 +61,9 @@ def _make_env(vehicle: Any, cycle: Any, track: Any, chassis: str, objective: str
 
     import hev_gym  # noqa: F401 - registers the env ids
 
-    if cycle is not None:
-        return gym.make("HEVCycle-v0", vehicle=vehicle, cycle=cycle, control="split")
     kw = {} if objective is None else {"objective": objective}
+    if cycle is not None:
+        return gym.make("HEVCycle-v0", vehicle=vehicle, cycle=cycle, control="split", **kw)
     return gym.make("HEVLap-v0", vehicle=vehicle, track=track, chassis=chassis, control="split", **kw)
 
 
@@ -88,7 +88,8 @@ def compare(
         track: a track (HEVLap-v0, ``chassis``).
         policies: names from :data:`BASELINES`, ``const:U`` or paths to saved SB3 models;
             None: :data:`BASELINES` on a cycle, :data:`TRACK_BASELINES` on a track.
-        objective: HEVLap-v0's task (None: the env's default, the endurance stint).
+        objective: the env's objective (None: its default; HEVLap-v0: the endurance stint,
+            HEVCycle-v0: charge_sustaining).
         ecms_s: fixed ECMS equivalence factor; None: tuned for charge sustaining.
         dp_options: extra keyword arguments of :func:`agents.dp.solve_dp`.
         traces: if given, filled with each policy's per-step trace arrays (for plots).
@@ -113,10 +114,13 @@ def compare(
         if p not in BASELINES and not p.endswith(".zip") and parse_constant(p) is None:
             raise ValueError(
                 f"unknown policy {p!r}; allowed: {', '.join(BASELINES)}, const:U (U in [-1, 1]) "
-                "or a saved SB3 model (.zip)"
+                "or saved SB3 models (.zip, several training seeds joined by +)"
             )
-        if p.endswith(".zip") and not Path(p).exists():
-            raise ValueError(f"policy {p!r}: file not found")
+        for part in learned_members(p):
+            if not part.endswith(".zip"):
+                raise ValueError(f"policy {p!r}: {part!r} is not a saved SB3 model (.zip)")
+            if not Path(part).exists():
+                raise ValueError(f"policy {p!r}: file {part!r} not found")
     dp_options = dict(dp_options or {})
     dp_options.setdefault("progress", None if progress else False)
 
@@ -169,6 +173,23 @@ def compare(
                 lap_options = {k: v for k, v in dp_options.items() if k != "progress"}
                 dp_result = solve_lap_dp(env, **lap_options)
             policy = DPPolicy(env, dp_result)
+        elif len(learned_members(name)) > 1:  # one model per training seed: a mean row
+            from agents.sb3 import load_model
+
+            members = []
+            for j, part in enumerate(learned_members(name)):
+                member_env = env if j == 0 else make()
+                member, trace = run_episode(member_env, load_model(part, member_env), seed=0)
+                member["policy"] = part
+                members.append(member)
+                if j == 0:
+                    runs[name] = trace
+            row = _mean_row(members)
+            row["policy"] = name
+            rows[name] = row
+            say(f"{tag}: done in {time.perf_counter() - t_policy:.1f} s ({len(members)} training "
+                f"seeds, mean fuel {row['fuel_g']:.1f} g)")
+            continue
         else:
             from agents.sb3 import load_model
             from hev_gym.evaluate import evaluate_policy_seeds
@@ -204,6 +225,14 @@ def compare(
         fuel_kg = r["fuel_g"] / 1000.0
         corrected = soc_corrected_fuel_kg(fuel_kg, r["soc_start"], r["soc_end"], pack_J, eta)
         r["soc_corrected_fuel_L_per_100km"] = fuel_L_per_100km(corrected, r["distance_m"])
+        if "training_seeds" in r:  # each seed's corrected fuel at this η; the row is their mean
+            per = [fuel_L_per_100km(soc_corrected_fuel_kg(m["fuel_g"] / 1000.0, m["soc_start"],
+                                                          m["soc_end"], pack_J, eta), m["distance_m"])
+                   for m in r["training_seeds"]]
+            for m, v in zip(r["training_seeds"], per, strict=True):
+                m["soc_corrected_fuel_L_per_100km"] = v
+            r["soc_corrected_fuel_L_per_100km"] = float(np.mean(per))
+            r["soc_corrected_fuel_L_per_100km_std"] = float(np.std(per))
         r["soc_correction_efficiency"] = eta
         r["soc_correction_source"] = source
         r["dp_bound_g"] = r["gap_to_dp_bound_pct"] = None
@@ -219,9 +248,47 @@ def compare(
         r["gap_to_dp_pct"] = (
             100.0 * (r["soc_corrected_fuel_L_per_100km"] / ref - 1.0) if ref else None
         )
+        for m in r.get("training_seeds", ()):
+            m["gap_to_dp_pct"] = 100.0 * (m["soc_corrected_fuel_L_per_100km"] / ref - 1.0) if ref else None
     if track is not None:  # ranked by the env's own return, best first
         out.sort(key=lambda r: -r["return"])
     return out
+
+
+def learned_members(name: str) -> list[str]:
+    """Return the saved models of a policy name: ``a.zip+b.zip+c.zip`` (one per training seed,
+    compared as one row) gives the three paths, ``a.zip`` itself, anything else nothing."""
+    parts = [p.strip() for p in str(name).split("+")]
+    return parts if len(parts) > 1 or name.endswith(".zip") else []
+
+
+MEMBER_KEYS = ("policy", "completed", "failure", "return", "fuel_g", "soc_start", "soc_end",
+               "distance_m", "lap_time_s", "energy_MJ", "FO")
+"""What a mean row keeps of each training seed's own row (``training_seeds``)."""
+
+
+def _mean_row(members: list[dict[str, Any]]) -> dict[str, Any]:
+    """Return the row of several training seeds: numeric entries averaged, ``return_std``
+    and ``fuel_g_std`` (population std over the seeds), ``completed`` only if every seed
+    completed, ``failure`` the failures seen, ``n_training_seeds`` and ``training_seeds``
+    (each seed's own values, :data:`MEMBER_KEYS`). The SOC-corrected fuel is averaged over
+    the seeds after the correction (:func:`compare`), with its std."""
+    row = dict(members[0])
+    for k, v in members[0].items():
+        vals = [m.get(k) for m in members]
+        if isinstance(v, (int, float)) and not isinstance(v, bool) and all(
+                isinstance(x, (int, float)) and not isinstance(x, bool) for x in vals):
+            row[k] = float(np.mean(vals))
+    row["completed"] = all(bool(m["completed"]) for m in members)
+    failures = sorted({str(m["failure"]) for m in members if m["failure"] is not None})
+    row["failure"] = ", ".join(failures) if failures else None
+    if not all(m.get("lap_time_s") is not None for m in members):
+        row["lap_time_s"] = None
+    for k in ("return", "fuel_g"):
+        row[f"{k}_std"] = float(np.std([m[k] for m in members]))
+    row["n_training_seeds"] = len(members)
+    row["training_seeds"] = [{k: m.get(k) for k in MEMBER_KEYS} for m in members]
+    return row
 
 
 def marginal_fuel_kg_per_soc(result: Any) -> float:
@@ -332,11 +399,14 @@ def add_compare_parser(subparsers: Any) -> argparse.ArgumentParser:
     p.add_argument(
         "--policies",
         default=None,
-        help="comma-separated: aecms, ecms, rule, dp, const:U or saved SB3 models (.zip); "
+        help="comma-separated: aecms, ecms, rule, dp, const:U or saved SB3 models (.zip; "
+             "A.zip+B.zip+C.zip: one model per training seed, one row of their mean ± std); "
              f"default {','.join(BASELINES)} on a cycle, {','.join(TRACK_BASELINES)} on a track",
     )
-    p.add_argument("--objective", default=None, choices=["endurance", "thesis", "charge_sustaining"],
-                   help="HEVLap-v0's task (laps only; default: the env's, the endurance stint)")
+    p.add_argument("--objective", default=None,
+                   choices=["endurance", "thesis", "charge_sustaining", "soc_corrected"],
+                   help="the env's objective (default: the env's own; laps: endurance, thesis, "
+                        "charge_sustaining; cycles: charge_sustaining, soc_corrected, thesis)")
     p.add_argument("--chassis", default="mujoco", choices=["mujoco", "point"], help="laps only")
     p.add_argument("--ecms-s", type=float, default=None, help="fixed ECMS s (default: tuned)")
     p.add_argument("--json", action="store_true", help="print the JSON list of SPEC §6 rows")

@@ -70,3 +70,33 @@ def test_compare_gives_learned_rows_mean_and_std_over_seeds():
     mean = learned["soc_corrected_fuel_L_per_100km"]
     assert abs(learned["soc_corrected_fuel_L_per_100km_std"]) <= 1e-9 * abs(mean)
     assert "n_seeds" not in rows[0]
+
+
+def test_compare_gives_one_row_of_several_training_seeds(tmp_path):
+    """``A.zip+B.zip``: one row, each SOC-corrected fuel and return averaged over the models,
+    with their population std; the members' own values are kept."""
+    import shutil
+
+    from hev_gym.compare import compare
+
+    a = PRETRAINED / "cycle_split_ppo.zip"
+    b = tmp_path / "other_seed.zip"
+    shutil.copy(a, b)
+    card = json.loads(a.with_suffix(".json").read_text())
+    card["vec_normalize"]["obs_mean"][5] += 0.05  # another "seed": the same net sees SOC shifted
+    b.with_suffix(".json").write_text(json.dumps(card))
+    group = f"{a}+{b}"
+    rows = compare("thesis_neutral", cycle=SHORT_CYCLE, policies=["aecms", str(a), str(b), group])
+    single = {r["policy"]: r for r in rows}
+    row = single[group]
+    fa, fb = (single[str(p)]["soc_corrected_fuel_L_per_100km"] for p in (a, b))
+    assert fa != pytest.approx(fb, rel=1e-6)  # the two members drive differently
+    assert row["n_training_seeds"] == 2
+    assert row["soc_corrected_fuel_L_per_100km"] == pytest.approx((fa + fb) / 2, rel=1e-12)
+    assert row["soc_corrected_fuel_L_per_100km_std"] == pytest.approx(abs(fa - fb) / 2, rel=1e-9)
+    ra, rb = (single[str(p)]["return"] for p in (a, b))
+    assert row["return"] == pytest.approx((ra + rb) / 2, rel=1e-12)
+    assert row["return_std"] == pytest.approx(abs(ra - rb) / 2, rel=1e-9)
+    assert [m["policy"] for m in row["training_seeds"]] == [str(a), str(b)]
+    with pytest.raises(ValueError, match="not found"):
+        compare("thesis_neutral", cycle=SHORT_CYCLE, policies=[f"{a}+{tmp_path / 'none.zip'}"])
