@@ -368,8 +368,8 @@ def _normalizer_stats(vecnorm) -> dict[str, Any]:
 
 
 def _eval_row_summary(row: dict[str, Any]) -> dict[str, Any]:
-    keys = ("completed", "failure", "fuel_g", "soc_end", "soc_corrected_fuel_L_per_100km", "FO",
-            "lap_time_s", "speed_rmse_kmh")
+    keys = ("completed", "failure", "return", "fuel_g", "soc_end", "soc_corrected_fuel_L_per_100km",
+            "FO", "lap_time_s", "speed_rmse_kmh")
     return {k: row[k] for k in keys if k in row}
 
 
@@ -382,8 +382,9 @@ def _make_eval_callback(env_id, env_kwargs, eval_freq, out_dir: Path, name: str,
 
     class AECMSEvalCallback(BaseCallback):
         """Every ``eval_freq`` env steps: one deterministic episode of the current policy on a
-        fresh single env, logged next to A-ECMS's (computed once) on the same env; keeps the
-        best model (lowest SOC-corrected fuel among completed episodes)."""
+        fresh single env, logged next to A-ECMS's (computed once) on the same env, with the
+        training wall time so far; keeps the best model (the highest env return among
+        completed episodes: the objective the agent is trained on)."""
 
         def __init__(self) -> None:
             super().__init__(verbose)
@@ -394,6 +395,10 @@ def _make_eval_callback(env_id, env_kwargs, eval_freq, out_dir: Path, name: str,
             self.best: dict[str, Any] | None = None
             self.best_stats: dict[str, Any] | None = None
             self._last = 0
+            self._t0 = time.perf_counter()
+
+        def _on_training_start(self) -> None:
+            self._t0 = time.perf_counter()
 
         def _on_step(self) -> bool:
             if self.num_timesteps - self._last >= eval_freq:
@@ -408,6 +413,7 @@ def _make_eval_callback(env_id, env_kwargs, eval_freq, out_dir: Path, name: str,
             row, _ = run_episode(self.env, policy, seed=0)
             s = _eval_row_summary(row)
             s["timesteps"] = int(self.num_timesteps)
+            s["wall_s"] = time.perf_counter() - self._t0  # training wall time so far
             ref = self.aecms["soc_corrected_fuel_L_per_100km"]
             fuel = s["soc_corrected_fuel_L_per_100km"]
             s["gap_to_aecms_pct"] = 100.0 * (fuel / ref - 1.0) if s["completed"] else None
@@ -415,12 +421,11 @@ def _make_eval_callback(env_id, env_kwargs, eval_freq, out_dir: Path, name: str,
             self.logger.record("eval/soc_corrected_fuel_L_per_100km", fuel)
             self.logger.record("eval/aecms_soc_corrected_fuel_L_per_100km", ref)
             self.logger.record("eval/soc_end", s["soc_end"])
+            self.logger.record("eval/return", s["return"])
             self.logger.record("eval/completed", float(s["completed"]))
             if s["gap_to_aecms_pct"] is not None:
                 self.logger.record("eval/gap_to_aecms_pct", s["gap_to_aecms_pct"])
-            if s["completed"] and (
-                self.best is None or fuel < self.best["soc_corrected_fuel_L_per_100km"]
-            ):
+            if s["completed"] and (self.best is None or s["return"] > self.best["return"]):
                 self.best = s
                 self.best_stats = stats
                 self.model.save(str(out_dir / f"{name}_best.zip"))
@@ -601,7 +606,7 @@ def train(
     result = final
     if evaluator.best is not None and evaluator.best is not final and (
         not final["completed"]
-        or evaluator.best["soc_corrected_fuel_L_per_100km"] < final["soc_corrected_fuel_L_per_100km"]
+        or evaluator.best["return"] > final["return"]
     ):
         chosen = f"best evaluation (at {evaluator.best['timesteps']} steps)"
         stats = evaluator.best_stats
