@@ -87,8 +87,9 @@ BASE_OBS_NAMES = (
     "speed_error_m_s",
     *POWERTRAIN_OBS_NAMES,
     "cycle_progress",
+    "follower_pedal",
 )
-_BASE_SCALE = (1 / 50, 1 / 5, 1 / 50, 1 / 5, 1 / 5, 1, 1, 1, 1, 1 / 6, 1, 1, 1, 1, 1, 1)
+_BASE_SCALE = (1 / 50, 1 / 5, 1 / 50, 1 / 5, 1 / 5, 1, 1, 1, 1, 1 / 6, 1, 1, 1, 1, 1, 1, 1)
 _PREVIEW_SCALE = 1 / 50
 
 
@@ -542,6 +543,7 @@ class HEVCycleEnv(gym.Env):
     | thermal_max_kNm, electric_max_kNm (Ct,Max, Ce,Max now, at the axle) | kN·m |
     | winding_frac, magnet_frac | Tw ÷ 500 °C, TPM ÷ 200 °C |
     | cycle_progress | t ÷ T |
+    | follower_pedal (the follower's pedal for the coming step, > 0 throttle, < 0 brake: the throttle A-ECMS splits) | - |
     | target_speed_m_s_in_Xs (preview, ``round(preview_s)`` points up to ``preview_s``) | m/s ÷ 50 |
 
     ## Rewards

@@ -576,7 +576,7 @@ INFO_FIELDS = (
 )
 """Columns of :func:`info_rows` (units in the names; ``gear`` whole, ``esp_active`` 0/1)."""
 
-N_BASE_OBS = 16
+N_BASE_OBS = 17
 """Observation entries before the preview of the trace."""
 
 
@@ -590,7 +590,8 @@ def observe_rows(
     speed, acceleration, the target and its acceleration over the env step, the speed
     error, SOC and its offset from SOCref, pedals, gear, engine speed over its maximum,
     the path limits [kN·m], the motor temperatures over their limits, the cycle progress,
-    then the target speeds at ``preview_s`` ahead."""
+    the follower's pedal for the coming step (:func:`follower_pedals`, the throttle A-ECMS
+    splits), then the target speeds at ``preview_s`` ahead."""
     xs = ct.cycle_time_s
     ys = ct.cycle_speed_m_s
     raw = np.empty(N_BASE_OBS + preview_s.shape[0])
@@ -615,6 +616,10 @@ def observe_rows(
         raw[13] = S[c, S_WINDING] / winding_limit_C
         raw[14] = S[c, S_MAGNET] / magnet_limit_C
         raw[15] = prog if prog < 1.0 else 1.0
+        raw[16], _ = follower_pedal(  # what the follower will press over the coming step
+            ct, v, t, S[c, S_INTEGRAL], mass_kg(ct, S[c, S_FUEL_USED]), S[c, S_ME],
+            S[c, S_CT_MAX] + S[c, S_CE_MAX], dt_env,
+        )
         for p in range(preview_s.shape[0]):
             raw[N_BASE_OBS + p] = interp(xs, ys, t + preview_s[p])
         for j in range(raw.shape[0]):

@@ -274,6 +274,22 @@ def test_preview_observes_the_trace_ahead():
     assert obs[names.index("target_speed_m_s")] == pytest.approx(np.interp(5.0, T_60, V_60) / 50.0)
 
 
+def test_the_follower_pedal_for_the_coming_step_is_observed():
+    """The observation carries the pedal the follower will press over the coming step (the
+    throttle A-ECMS splits), so a learned split sees what the baseline reads."""
+    env = make(control="split")
+    obs, _ = env.reset(seed=0)
+    names = env.unwrapped.obs_names
+    i = names.index("follower_pedal")
+    seen = []
+    for _ in range(20):
+        coming = env.unwrapped.driver_pedal()
+        assert obs[i] == pytest.approx(coming, abs=1e-6)  # float32 observation
+        seen.append(coming)
+        obs, *_ = env.step(np.array([0.3], dtype=np.float32))
+    assert max(seen) > 0.05 and np.ptp(seen) > 0.05  # the pedal moves on this trace
+
+
 def _rollout(env, n, seed=3):
     obs, _ = env.reset(seed=seed)
     env.action_space.seed(seed)
