@@ -50,16 +50,18 @@ DEFAULT_HYPERPARAMETERS: dict[str, dict[str, dict[str, Any]]] = {
             policy_kwargs=dict(net_arch=[64, 64]),
         ),
     },
-    # Cycle: 1 s decisions (1801 on WLTC), a wide batch of cars on one trace.
+    # Cycle: 1 s decisions (1801 on WLTC), a wide batch of cars on one trace. With
+    # objective="soc_corrected" every step is priced as the score is, so a short horizon
+    # (γ = 0.9, ~10 s) suffices and learns fastest (docs/rl.md).
     "HEVCycle-v0": {
         "ppo": dict(
-            learning_rate=3e-4, n_steps=256, batch_size=1024, n_epochs=10, gamma=0.999,
+            learning_rate=3e-4, n_steps=128, batch_size=2048, n_epochs=10, gamma=0.9,
             gae_lambda=0.95, clip_range=0.2, ent_coef=0.0, policy_kwargs=dict(
                 net_arch=[64, 64], log_std_init=-1.0)
         ),
         "sac": dict(
-            learning_rate=3e-4, buffer_size=200_000, batch_size=256, gamma=0.999, tau=0.005,
-            learning_starts=1000, train_freq=1, gradient_steps=1,
+            learning_rate=3e-4, buffer_size=300_000, batch_size=256, gamma=0.9, tau=0.005,
+            learning_starts=2000, train_freq=1, gradient_steps=2,
             policy_kwargs=dict(net_arch=[64, 64]),
         ),
     },
