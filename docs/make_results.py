@@ -24,7 +24,19 @@ TRACKS = ("reference", "random_1001", "random_1002", "random_1003")
 
 
 def _name(policy: str) -> str:
+    parts = policy.split("+")
+    if len(parts) > 1:  # one model per training seed, one row of their mean
+        stems = [Path(p).stem for p in parts]
+        return f"`{stems[0].rsplit('_s', 1)[0]}` (learned, {len(parts)} training seeds, mean ± std)"
     return f"`{Path(policy).stem}` (learned)" if policy.endswith(".zip") else f"`{policy}`"
+
+
+def _corrected(r: dict) -> str:
+    """The SOC-corrected fuel, with its std over training seeds where the row has several."""
+    text = f"{r['soc_corrected_fuel_L_per_100km']:.3f}"
+    if r.get("n_training_seeds"):
+        text += f" ± {r['soc_corrected_fuel_L_per_100km_std']:.3f}"
+    return text
 
 
 def _fmt(x, spec: str) -> str:
@@ -47,7 +59,7 @@ def _track(rows: list[dict]) -> list[str]:
         status = "completed" if r["completed"] else r["failure"]
         parts.append(
             f"| {i} | {_name(r['policy'])} | {r['return']:.1f} | {r['fuel_g']:.1f} | "
-            f"{r['soc_end'] - r['soc_start']:+.4f} | {r['soc_corrected_fuel_L_per_100km']:.3f} | "
+            f"{r['soc_end'] - r['soc_start']:+.4f} | {_corrected(r)} | "
             f"{_fmt(r['gap_to_dp_pct'], '+.2f')} | {r['sim_s']:.1f} | {status} |"
         )
     parts.append("")
@@ -116,7 +128,7 @@ def render() -> str:
         for r in rows:
             line = (
                 f"| {_name(r['policy'])} | {r['fuel_g']:.1f} | {r['soc_end']:.4f} | "
-                f"{r['soc_corrected_fuel_L_per_100km']:.3f} | {_fmt(r['gap_to_dp_pct'], '+.2f')} |"
+                f"{_corrected(r)} | {_fmt(r['gap_to_dp_pct'], '+.2f')} |"
             )
             if lap:
                 line += f" {_fmt(r.get('lap_time_s'), '.2f')} | {r['FO']:.2f} |"
@@ -130,33 +142,29 @@ def render() -> str:
 
 
 def _agents() -> list[str]:
-    """Return the markdown of the shipped agents' evaluation (``benchmarks/rl.py --json``)."""
-    path = RESULTS / "rl.json"
+    """Return the markdown of the learned cycle agents (``docs/make_rl.py`` → rl_cycle.json)."""
+    path = RESULTS / "rl_cycle.json"
     if not path.exists():
         return []
     r = json.loads(path.read_text())
-    wall = r["training_wall_time_s"]
-    steps = r["training_timesteps"]
+    cycles = r["cycles"]
     out = [
-        "**Shipped agents** (`agents/pretrained/`, PPO; `benchmarks/rl.py`): SOC-corrected "
-        "L/100 km of the agent, A-ECMS and DP on the same model; the cycle agent was trained on "
-        "WLTC only. (The shipped `lap_split_ppo` was trained on the former one-lap task with the "
-        "former driver; it is not evaluated on the endurance stint.)",
+        "**Learned split agents** on HEVCycle-v0 ([docs/rl.md](docs/rl.md), `docs/make_rl.py`): "
+        "trained on WLTC only, SOC-corrected L/100 km at each cycle's η above, mean ± std over "
+        "training seeds; **bold** beats A-ECMS.",
         "",
-        "| agent | where | agent | A-ECMS | DP | agent vs A-ECMS % | agent vs DP % | training |",
-        "|---|---|---:|---:|---:|---:|---:|---|",
+        "| agent | seeds | " + " | ".join(f"{c}{' (trained)' if c == 'WLTC' else ' (unseen)'}"
+                                         for c in cycles) + " |",
+        "|---|---:|" + "---:|" * len(cycles),
+        "| A-ECMS | – | " + " | ".join(
+            f"{r['aecms'][c]['soc_corrected_fuel_L_per_100km']:.3f}" for c in cycles) + " |",
     ]
-    for kind, name in (("cycles", "cycle_split_ppo"),):
-        for where, v in r[kind].items():
-            seen = "trained" if where in ("reference", "WLTC") else "unseen"
-            out.append(
-                f"| `{name}` | {where} ({seen}) | "
-                f"{v['agent']['soc_corrected_fuel_L_per_100km']:.3f} | "
-                f"{v['aecms']['soc_corrected_fuel_L_per_100km']:.3f} | "
-                f"{v['dp']['soc_corrected_fuel_L_per_100km']:.3f} | "
-                f"{v['agent_vs_aecms_pct']:+.2f} | {v['agent_vs_dp_pct']:+.2f} | "
-                f"{steps[name] / 1e3:.0f}k steps, {wall[name] / 60:.0f} min |"
-            )
+    for g in r["groups"].values():
+        cells = []
+        for c in cycles:
+            text = f"{g['mean'][c]:.3f} ± {g['std'][c]:.3f}"
+            cells.append(f"**{text}**" if g["beats_aecms"][c] else text)
+        out.append(f"| {g['label']} | {len(g['runs'])} | " + " | ".join(cells) + " |")
     out.append("")
     return out
 

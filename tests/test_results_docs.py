@@ -11,8 +11,8 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def _module():
-    spec = importlib.util.spec_from_file_location("make_results", ROOT / "docs" / "make_results.py")
+def _module(name: str = "make_results"):
+    spec = importlib.util.spec_from_file_location(name, ROOT / "docs" / f"{name}.py")
     mod = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(mod)
     return mod
@@ -50,10 +50,31 @@ def test_a_changed_number_makes_the_check_fail():
     assert mod.updated_readme(stale) == text
 
 
-def test_stored_agent_results_are_there_and_meet_the_issue_targets_as_reported():
-    r = json.loads((ROOT / "docs" / "results" / "rl.json").read_text())
-    assert set(r["laps"]) >= {"reference"} and set(r["cycles"]) == {"WLTC", "UDDS", "HWFET", "NEDC"}
-    for v in list(r["laps"].values()) + list(r["cycles"].values()):
-        agent = v["agent"]["soc_corrected_fuel_L_per_100km"]
-        dp = v["dp"]["soc_corrected_fuel_L_per_100km"]
-        assert v["agent_vs_dp_pct"] == pytest.approx(100 * (agent / dp - 1))
+def test_rl_page_is_rendered_from_the_stored_agent_results():
+    mod = _module("make_rl")
+    data = json.loads(mod.OUT_JSON.read_text())
+    assert mod.PAGE.read_text() == mod.page(data), "run: python docs/make_rl.py --render"
+    assert mod.FIGURE.exists() and mod.FIGURE.stat().st_size > 10_000
+
+
+def test_rl_results_are_means_over_three_training_seeds_on_four_cycles():
+    """Every group's mean and std are those of its seeds' own results; the shipped groups
+    have >= 3 training seeds; "beats A-ECMS" is what the numbers say."""
+    import numpy as np
+
+    mod = _module("make_rl")
+    data = json.loads(mod.OUT_JSON.read_text())
+    assert data["cycles"] == ["WLTC", "UDDS", "HWFET", "NEDC"]
+    for name in ("cycle_ppo", "cycle_sac"):
+        g = data["groups"][name]
+        assert len({r["seed"] for r in g["runs"]}) >= 3, name
+        for c in data["cycles"]:
+            vals = [r["cycles"][c]["soc_corrected_fuel_L_per_100km"] for r in g["runs"]]
+            assert all(r["cycles"][c]["completed"] for r in g["runs"])
+            assert g["mean"][c] == pytest.approx(np.mean(vals), rel=1e-12)
+            assert g["std"][c] == pytest.approx(np.std(vals), rel=1e-9, abs=1e-12)
+            ref = data["aecms"][c]["soc_corrected_fuel_L_per_100km"]
+            assert g["beats_aecms"][c] == (g["mean"][c] < ref)
+        for r in g["runs"]:
+            assert r["training_wall_time_s"] <= 30 * 60  # each run within the 30-min budget
+            assert r["curve"] and all(p["wall_s"] is not None for p in r["curve"])
