@@ -357,6 +357,83 @@ def SOCPotentialShaping(  # noqa: N802
     return _soc_shaping_class()(venv, soc_index, soc_init, weight_g, gamma)
 
 
+def _action_scale_class():
+    from stable_baselines3.common.vec_env.base_vec_env import VecEnvWrapper
+
+    class _ActionScale(VecEnvWrapper):
+        """Hand the env clip(k·a, low, high): a policy's action a ∈ [low, high] reaches the
+        ends of the env's box on a whole interval (|a| ≥ 1/k for a [−1, 1] box) instead of at
+        one point. The split's ends are where its optimum mostly sits (docs/rl.md)."""
+
+        def __init__(self, venv: Any, k: float) -> None:
+            super().__init__(venv)
+            self.k = float(k)
+
+        def reset(self):
+            return self.venv.reset()
+
+        def step_async(self, actions: np.ndarray) -> None:
+            box = self.action_space
+            self.venv.step_async(np.clip(self.k * np.asarray(actions), box.low, box.high))
+
+        def step_wait(self):
+            return self.venv.step_wait()
+
+    return _ActionScale
+
+
+def ActionScale(venv: Any, k: float) -> Any:  # noqa: N802 - SB3 is imported lazily
+    """Return ``venv`` behind the action scale of :func:`_action_scale_class`."""
+    return _action_scale_class()(venv, k)
+
+
+def fold_action_scale(model: Any, k: float) -> None:
+    """Fold an action scale k into a PPO Gaussian policy, in place: the mean layer's weights
+    and bias and σ are multiplied by k, so the policy's actions are k·a in distribution and
+    SB3's ``predict`` (which clips to the box) gives exactly what :func:`ActionScale` handed
+    the env. A plain ``PPO.load`` of the saved model then acts as trained.
+
+    Raises:
+        TrainingError: a policy without a Gaussian mean layer (SAC squashes with tanh).
+    """
+    import torch
+
+    pol = model.policy
+    if not (hasattr(pol, "action_net") and hasattr(pol, "log_std")):
+        raise TrainingError("an action scale can be folded into a PPO (Gaussian) policy only")
+    with torch.no_grad():
+        pol.action_net.weight.mul_(k)
+        pol.action_net.bias.mul_(k)
+        pol.log_std.add_(float(np.log(k)))
+
+
+def _save_folded(model: Any, path: Path, k: float) -> None:
+    """Save ``model`` with the action scale k folded in; the live model is left as it was."""
+    if k == 1.0:
+        model.save(str(path))
+        return
+    pol = model.policy
+    kept = [t.detach().clone() for t in (pol.action_net.weight, pol.action_net.bias, pol.log_std)]
+    fold_action_scale(model, k)
+    model.save(str(path))
+    import torch
+
+    with torch.no_grad():
+        for t, v in zip((pol.action_net.weight, pol.action_net.bias, pol.log_std), kept, strict=True):
+            t.copy_(v)
+
+
+class _ScaledPolicy:
+    """A policy's actions behind the action scale (the training callback's evaluation)."""
+
+    def __init__(self, policy: Any, k: float) -> None:
+        self.policy, self.k = policy, float(k)
+
+    def predict(self, obs, state=None, episode_start=None, deterministic=True):
+        a, state = self.policy.predict(obs, state, episode_start, deterministic)
+        return np.clip(self.k * np.asarray(a), -1.0, 1.0).astype(np.float32), state
+
+
 # -- evaluation callback -------------------------------------------------------------------
 def _normalizer_stats(vecnorm) -> dict[str, Any]:
     """Return the card's observation-normalisation block of a VecNormalize."""
@@ -375,7 +452,8 @@ def _eval_row_summary(row: dict[str, Any]) -> dict[str, Any]:
     return {k: row[k] for k in keys if k in row}
 
 
-def _make_eval_callback(env_id, env_kwargs, eval_freq, out_dir: Path, name: str, verbose: int):
+def _make_eval_callback(env_id, env_kwargs, eval_freq, out_dir: Path, name: str, verbose: int,
+                        action_scale: float = 1.0):
     from stable_baselines3.common.callbacks import BaseCallback
 
     from agents.aecms import AECMSPolicy
@@ -412,6 +490,8 @@ def _make_eval_callback(env_id, env_kwargs, eval_freq, out_dir: Path, name: str,
             vecnorm = self.model.get_vec_normalize_env()
             stats = _normalizer_stats(vecnorm) if vecnorm is not None else None
             policy = NormalizedPolicy(self.model, stats)
+            if action_scale != 1.0:
+                policy = _ScaledPolicy(policy, action_scale)
             row, _ = run_episode(self.env, policy, seed=0)
             s = _eval_row_summary(row)
             s["timesteps"] = int(self.num_timesteps)
@@ -430,7 +510,7 @@ def _make_eval_callback(env_id, env_kwargs, eval_freq, out_dir: Path, name: str,
             if s["completed"] and (self.best is None or s["return"] > self.best["return"]):
                 self.best = s
                 self.best_stats = stats
-                self.model.save(str(out_dir / f"{name}_best.zip"))
+                _save_folded(self.model, out_dir / f"{name}_best.zip", action_scale)
             if self.verbose:
                 print(f"eval @ {self.num_timesteps}: {fuel:.4f} L/100km corrected "
                       f"(A-ECMS {ref:.4f}), SOC end {s['soc_end']:.4f}, completed {s['completed']}",
@@ -513,6 +593,7 @@ def train(
     checkpoint_freq: int | None = None,
     max_wall_s: float | None = None,
     soc_shaping: bool = False,
+    action_scale: float = 1.0,
     verbose: int = 0,
 ) -> dict[str, Any]:
     """Return the card of a finished training run (also written to ``OUT/NAME.json``).
@@ -537,11 +618,19 @@ def train(
         soc_shaping: add the potential-based SOC shaping (:func:`SOCPotentialShaping`;
             ``objective="charge_sustaining"`` only) to the training reward; evaluation
             always uses the env's own reward and the SOC-corrected fuel.
+        action_scale: k ≥ 1; the env gets clip(k·a) (:func:`ActionScale`), and every saved
+            model has k folded into its policy (:func:`fold_action_scale`; PPO only), so it
+            loads and acts with plain ``PPO.load``. The checkpoints are saved unfolded.
 
     Raises:
         TrainingError: a bad argument (one-line message).
     """
     check_arguments(env_id, algo, timesteps, n_envs, eval_freq)
+    if not (np.isfinite(action_scale) and action_scale >= 1.0):
+        raise TrainingError(f"action_scale={action_scale!r} must be a finite number >= 1")
+    if action_scale != 1.0 and algo != "ppo":
+        raise TrainingError(f"action_scale={action_scale:g} needs --algo ppo (SAC squashes its "
+                            "actions with tanh; the scale cannot be folded into it)")
     kwargs = dict(env_kwargs or {})
     unknown = set(kwargs) - set(env_kwarg_names(env_id))
     if unknown:
@@ -578,6 +667,8 @@ def train(
         venv = SOCPotentialShaping(venv, obs_names.index("soc"), shaping["soc_init"],
                                    shaping["k_g_per_soc"], shaping["gamma"])
     probe.close()
+    if action_scale != 1.0:
+        venv = ActionScale(venv, action_scale)
     venv = VecNormalize(venv, norm_obs=True, norm_reward=True, clip_obs=10.0,
                         gamma=float(hp.get("gamma", 0.99)))
     algo_cls = PPO if algo == "ppo" else SAC
@@ -590,7 +681,7 @@ def train(
                                     save_path=str(out_dir / "checkpoints"), name_prefix=name,
                                     save_vecnormalize=True)]
     evaluator = _make_eval_callback(env_id, kwargs, eval_freq if eval_freq > 0 else 10**18,
-                                    out_dir, name, verbose)
+                                    out_dir, name, verbose, action_scale)
     callbacks.append(evaluator)
     t0 = time.perf_counter()
     if max_wall_s is not None:
@@ -615,7 +706,7 @@ def train(
         result = evaluator.best
         best_path.replace(out_dir / f"{name}.zip")
     else:
-        model.save(str(out_dir / f"{name}.zip"))
+        _save_folded(model, out_dir / f"{name}.zip", action_scale)
         best_path.unlink(missing_ok=True)
     venv.close()
     card = {
@@ -627,6 +718,7 @@ def train(
         "policy": "MlpPolicy",
         "hyperparameters": hp,
         "reward": {"env_objective": objective, "soc_potential_shaping": shaping},
+        "action_scale": {"k": float(action_scale), "folded_into_policy": action_scale != 1.0},
         "timesteps": int(model.num_timesteps),
         "n_envs": int(n_envs),
         "vec_env": "HEVCycleVectorEnv via BatchedVecEnv" if env_id == "HEVCycle-v0" else (
@@ -682,6 +774,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--notes", default=None, help="free text stored in the card")
     p.add_argument("--max-wall-s", type=float, default=None,
                    help="stop training after this many wall seconds")
+    p.add_argument("--action-scale", type=float, default=1.0, metavar="K",
+                   help="hand the env clip(K·a) (K >= 1, PPO; folded into the saved policy)")
     p.add_argument("--soc-shaping", action="store_true",
                    help="potential-based shaping of the terminal SOC penalty (charge_sustaining)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
@@ -709,7 +803,8 @@ def main(argv: Sequence[str] | None = None) -> int:
                      n_envs=args.n_envs, seed=args.seed, out=args.out, env_kwargs=kwargs,
                      eval_freq=args.eval_freq, progress=not args.no_progress, name=args.name,
                      hyperparameters=hp, notes=args.notes, max_wall_s=args.max_wall_s,
-                     soc_shaping=args.soc_shaping, verbose=args.verbose)
+                     soc_shaping=args.soc_shaping, action_scale=args.action_scale,
+                     verbose=args.verbose)
     except TrainingError as e:
         print(f"train.py: error: {e}", file=sys.stderr)
         return 2

@@ -251,3 +251,39 @@ def test_soc_potential_shaping_leaves_the_undiscounted_return_unchanged():
     assert np.all(d0) and np.all(d1)  # the 20 s cycle ended in the last step
     np.testing.assert_allclose(tot_shaped, tot_plain, rtol=1e-5, atol=1e-3)
     assert step_diff > 1e-3  # it does change the per-step rewards
+
+
+def test_an_action_scale_is_folded_into_the_saved_policy(tmp_path):
+    """``action_scale=k``: the env gets clip(k·a); the saved PPO has k folded into its mean
+    layer and σ, so the loaded model acts as the scaled policy the training evaluated (the
+    card's evaluation is reproduced by plain loading), and the live folding is exact."""
+    from stable_baselines3 import PPO
+
+    from agents.training import fold_action_scale
+
+    card = train("HEVCycle-v0", "ppo", timesteps=64, n_envs=2, seed=0, out=tmp_path,
+                 env_kwargs=CYCLE_KW, progress=False, name="scaled", hyperparameters=SMALL_HP["ppo"],
+                 action_scale=2.0)
+    assert card["action_scale"] == {"k": 2.0, "folded_into_policy": True}
+    env = gym.make("HEVCycle-v0", control="split", **CYCLE_KW)
+    row, _ = run_episode(env, load_model(tmp_path / "scaled.zip", env), seed=0)
+    assert row["return"] == pytest.approx(card["evaluation"]["policy"]["return"], rel=1e-9)
+    model = PPO.load(str(tmp_path / "scaled.zip"), device="cpu")
+    obs = np.random.default_rng(0).uniform(-2, 2, size=(64, env.observation_space.shape[0]))
+    obs = obs.astype(np.float32)
+
+    def mean_action(m):
+        dist = m.policy.get_distribution(m.policy.obs_to_tensor(obs)[0]).distribution
+        return dist.mean.detach().numpy(), dist.stddev.detach().numpy()
+
+    mean, std = mean_action(model)
+    fold_action_scale(model, 3.0)
+    mean3, std3 = mean_action(model)
+    assert np.allclose(mean3, 3.0 * mean, rtol=1e-5, atol=1e-6)
+    assert np.allclose(std3, 3.0 * std, rtol=1e-5)
+    folded, _ = model.predict(obs, deterministic=True)
+    assert np.allclose(folded, np.clip(3.0 * mean, -1.0, 1.0), atol=1e-5)
+    with pytest.raises(TrainingError, match="needs --algo ppo"):
+        train("HEVCycle-v0", "sac", timesteps=64, out=tmp_path, env_kwargs=CYCLE_KW, action_scale=2.0)
+    with pytest.raises(TrainingError, match="must be a finite number >= 1"):
+        train("HEVCycle-v0", "ppo", timesteps=64, out=tmp_path, env_kwargs=CYCLE_KW, action_scale=0.5)
