@@ -38,6 +38,7 @@ LABELS = {
     "cycle_sac": "SAC (soc_corrected reward, preview 10 s)",
     "cycle_ppo_charge_sustaining": "PPO, charge_sustaining reward (ablation)",
     "cycle_ppo_preview0": "PPO, no preview (ablation)",
+    "cycle_ppo_k2": "PPO, actions scaled ×2 (`--action-scale 2`, σ0 = e^−0.5)",
 }
 """The groups' names in the figure and the page (a group not listed is shown by its name)."""
 
