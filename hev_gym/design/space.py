@@ -209,25 +209,23 @@ PARAMETERS: dict[str, DesignParameter] = {
 }
 """The thesis's optimisation parameters (SPEC §2.12) with their default ranges."""
 
+THESIS125 = (
+    "ice.displacement_cc",
+    "gearbox.min_shift_rpm",
+    "gearbox.max_shift_rpm",
+    "etm.outer_stator_radius_m",
+    "etm.inner_rotor_radius_m",
+    "etm.wire_section_mm2",
+)
+"""The six parameters of (125)."""
+
 PRESETS: dict[str, tuple[str, ...]] = {
-    "thesis125": (
-        "ice.displacement_cc",
-        "gearbox.min_shift_rpm",
-        "gearbox.max_shift_rpm",
-        "etm.outer_stator_radius_m",
-        "etm.inner_rotor_radius_m",
-        "etm.wire_section_mm2",
-    ),
+    "thesis125": THESIS125,
     # (125) plus the battery (§9) and the driver (§4.3): the thesis's eco, neutral and sport
     # optima (T16/T20/T24) differ in Ubat,0, Qbat,0, ka, kmax, ksecu, kturn and kv, which (125)
     # does not list; their bounds are those of PARAMETERS (each note cites T16/T20/T24)
     "thesis125_battery_driver": (
-        "ice.displacement_cc",
-        "gearbox.min_shift_rpm",
-        "gearbox.max_shift_rpm",
-        "etm.outer_stator_radius_m",
-        "etm.inner_rotor_radius_m",
-        "etm.wire_section_mm2",
+        *THESIS125,
         "battery.open_circuit_voltage_V",
         "battery.total_cell_capacity_Ah",
         "driver.ka_per_s",
