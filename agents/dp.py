@@ -54,7 +54,7 @@ from hev_gym.envs.cycle import CycleBatch, HEVCycleEnv
 from hev_gym.kernels import dp as kdp
 from hev_gym.kernels.cycle import LOG_FIELDS
 from hev_gym.kernels.tables import powertrain_tables
-from hev_gym.powertrain import path_limits, solve
+from hev_gym.sim.powertrain import path_limits, solve
 
 INFEASIBLE_COST_KG = 1.0e3
 """The finite "infinite" cost [kg of fuel]: 1000× the fuel of any standard cycle (≈ 1 kg
@@ -732,7 +732,7 @@ def solve_lap_dp(
     The terminal cost prices SOC_end accordingly. The schedule holds one split per
     ``stage_s``; :class:`DPPolicy` replays it (closed loop) to score it on the env.
     """
-    from hev_gym.constants import GASOLINE_LHV_J_KG
+    from hev_gym.core.constants import GASOLINE_LHV_J_KG
     from hev_gym.envs.lap import CHARGE_SUSTAINING_S, HEVLapEnv
 
     inner = getattr(env_or_kwargs, "unwrapped", env_or_kwargs)

@@ -7,7 +7,7 @@ from typing import Any
 
 import numpy as np
 
-from hev_gym.powertrain import aecms_split
+from hev_gym.sim.powertrain import aecms_split
 
 
 def split_inputs(env: Any) -> dict:
@@ -85,7 +85,7 @@ def tune_ecms(
     closest instead of raising. ``soc_change``: the ΔSOC to end at instead of 0 (a task
     whose optimum uses its SOC window, e.g. HEVLap-v0's endurance stint).
     """
-    from hev_gym.evaluate import run_episode
+    from hev_gym.envs.evaluate import run_episode
 
     env = make_env()
     seen: dict[float, float] = {}

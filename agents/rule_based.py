@@ -7,9 +7,9 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from agents.ecms import split_inputs
+from hev_gym.agents.ecms import split_inputs
 from hev_gym.kernels.tables import powertrain_tables
-from hev_gym.powertrain import path_limits
+from hev_gym.sim.powertrain import path_limits
 
 if TYPE_CHECKING:
     from hev_gym.components.ice import Engine

@@ -1,7 +1,7 @@
 """Helpers for stable-baselines3 models: load a saved model (and its card) for any hev_gym env.
 
 A shipped or trained model is ``NAME.zip`` (the SB3 model) with ``NAME.json`` beside it (the
-card written by :mod:`agents.training`), which holds the VecNormalize observation statistics
+card written by :mod:`hev_gym.agents.training`), which holds the VecNormalize observation statistics
 the model was trained with. :func:`load_model` returns a policy with the SB3 ``predict``
 signature that normalises observations exactly as VecNormalize did.
 

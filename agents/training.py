@@ -7,7 +7,7 @@ here so tests can import it. One run writes into ``OUT``:
 * ``NAME.json`` — its card: env id and kwargs, algorithm, hyperparameters, timesteps, seed,
   training wall time, evaluation results (the policy's and A-ECMS's SOC-corrected fuel on
   the same env), the VecNormalize observation statistics (mean, var, clip, epsilon — so
-  :func:`agents.sb3.load_model` needs no third file) and the package versions;
+  :func:`hev_gym.agents.sb3.load_model` needs no third file) and the package versions;
 * ``tb/`` — TensorBoard logs (when the ``tensorboard`` package is installed);
 * ``checkpoints/`` — periodic checkpoints of the model and its VecNormalize statistics.
 
@@ -292,7 +292,7 @@ SOC_PENALTY_WEIGHT = 10.0
 
 def soc_potential_weight_g(env: Any) -> float:
     """Return k [g per unit SOC] of the envs' terminal penalty −k·|SOC − SOC_init|."""
-    from hev_gym.constants import GASOLINE_LHV_J_KG
+    from hev_gym.core.constants import GASOLINE_LHV_J_KG
 
     u = env.unwrapped
     return SOC_PENALTY_WEIGHT * u.design.battery.energy_J / GASOLINE_LHV_J_KG * 1000.0
@@ -456,9 +456,9 @@ def _make_eval_callback(env_id, env_kwargs, eval_freq, out_dir: Path, name: str,
                         action_scale: float = 1.0):
     from stable_baselines3.common.callbacks import BaseCallback
 
-    from agents.aecms import AECMSPolicy
-    from agents.sb3 import NormalizedPolicy
-    from hev_gym.evaluate import run_episode
+    from hev_gym.agents.aecms import AECMSPolicy
+    from hev_gym.agents.sb3 import NormalizedPolicy
+    from hev_gym.envs.evaluate import run_episode
 
     class AECMSEvalCallback(BaseCallback):
         """Every ``eval_freq`` env steps: one deterministic episode of the current policy on a
@@ -742,7 +742,7 @@ def train(
     card = _jsonable(card)
     (out_dir / f"{name}.json").write_text(json.dumps(card, indent=2) + "\n")
     if stats:  # the same statistics for plain SB3's VecNormalize.load
-        from agents.sb3 import vecnormalize_path, write_vecnormalize
+        from hev_gym.agents.sb3 import vecnormalize_path, write_vecnormalize
 
         write_vecnormalize(card, vecnormalize_path(out_dir / f"{name}.zip"))
     return card

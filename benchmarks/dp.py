@@ -17,10 +17,10 @@ import json
 import sys
 import time
 
-from agents.dp import DPPolicy, record_exogenous, solve_dp
-from hev_gym.bench import peak_rss_MiB
+from hev_gym.agents.dp import DPPolicy, record_exogenous, solve_dp
+from hev_gym.analysis.bench import peak_rss_MiB
 from hev_gym.envs.cycle import HEVCycleEnv
-from hev_gym.evaluate import run_episode
+from hev_gym.envs.evaluate import run_episode
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -17,8 +17,8 @@ import sys
 import gymnasium as gym
 
 import hev_gym  # noqa: F401
-from agents.aecms import AECMSPolicy
-from hev_gym.evaluate import run_episode
+from hev_gym.agents.aecms import AECMSPolicy
+from hev_gym.envs.evaluate import run_episode
 
 
 def lap_rtf(chassis: str, vehicle: str) -> tuple[float, dict]:

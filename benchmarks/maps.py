@@ -13,7 +13,7 @@ import time
 
 from hev_gym.components.etm import MotorDesign
 from hev_gym.components.ice import EngineDesign
-from hev_gym.constants import RPM_TO_RAD_S
+from hev_gym.core.constants import RPM_TO_RAD_S
 
 
 def measure(repeats: int = 5) -> dict[str, float]:

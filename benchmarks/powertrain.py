@@ -7,7 +7,7 @@ state, on the same states:
 - one step (``hev_gym.kernels.powertrain.solve``): inside a compiled loop over the states
   (``solve_many``, what the env step loops and the DP pay), called from Python through
   numba's type dispatch, called from Python through ``jit.compiled`` (no dispatch), and
-  through the numpy front end ``hev_gym.powertrain.solve`` with scalars;
+  through the numpy front end ``hev_gym.sim.powertrain.solve`` with scalars;
 - one A-ECMS decision over the vehicle's split grid (``aecms_split``, a third of the
   states at zero throttle as on a lap), from Python;
 - the gear schedule (``schedule_gear``) and the motor temperature read
@@ -29,8 +29,8 @@ import numpy as np
 from hev_gym.kernels import powertrain as pk
 from hev_gym.kernels.jit import compiled
 from hev_gym.kernels.tables import powertrain_tables
-from hev_gym.powertrain import solve
-from hev_gym.vehicle import load_vehicle
+from hev_gym.sim.powertrain import solve
+from hev_gym.components.vehicle import load_vehicle
 
 
 def states(vehicle, n: int, seed: int = 0) -> list[tuple]:
@@ -155,7 +155,7 @@ if __name__ == "__main__":
         print(f"                  from Python         {r['step_from_python_us']:7.2f} µs "
               f"(numba dispatch), {r['step_from_python_compiled_us']:.2f} µs (jit.compiled)")
         print(f"                  numpy front end     {r['step_numpy_front_end_us']:7.2f} µs "
-              "(hev_gym.powertrain.solve, scalars)")
+              "(hev_gym.sim.powertrain.solve, scalars)")
         print(f"A-ECMS decision   from Python         {r['aecms_from_python_compiled_us']:7.2f} µs")
         print(f"gear schedule     kernel {r['schedule_gear_kernel_us']:6.2f} µs, numpy "
               f"{r['select_gear_numpy_us']:6.1f} µs (differs on {r['select_gear_mismatches']} "

@@ -4,7 +4,7 @@
   (``random:1001`` .. ``random:1003``; training used the reference track only);
 * ``cycle_split_ppo`` (trained on WLTC) on WLTC, UDDS, HWFET and NEDC.
 
-Every row comes from :func:`hev_gym.compare.compare` (the one evaluation loop; the dp row
+Every row comes from :func:`hev_gym.analysis.compare.compare` (the one evaluation loop; the dp row
 on a track is DP's schedule for the A-ECMS lap's speed trace, replayed in the lap env), so
 the gaps are those of ``hev-gym compare``. Targets: lap agent better than A-ECMS and within
 5 % of DP on the reference track; cycle agent within 5 % of DP on WLTC, 8 % elsewhere. The
@@ -59,7 +59,7 @@ def run(
 ) -> dict[str, Any]:
     """Return the agents' rows vs A-ECMS (and DP) per track and cycle, the gaps and the cards'
     training wall times."""
-    from hev_gym.compare import compare
+    from hev_gym.analysis.compare import compare
 
     out: dict[str, Any] = {"vehicle": vehicle, "chassis": chassis, "laps": {}, "cycles": {}}
     base = ["aecms"] + (["dp"] if dp else [])

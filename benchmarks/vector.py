@@ -32,7 +32,7 @@ import gymnasium as gym
 import numpy as np
 
 import hev_gym  # noqa: F401 - registers the env ids
-from agents.aecms import AECMSPolicy
+from hev_gym.agents.aecms import AECMSPolicy
 
 
 def vector_steps_per_s(num_envs: int, steps: int, inner_dt: float, policy: bool) -> float:
@@ -121,7 +121,7 @@ def main(argv: list[str] | None = None) -> dict:
     args = ap.parse_args(argv)
     n = args.num_envs
     if args.vector_only:
-        from hev_gym.bench import peak_rss_MiB
+        from hev_gym.analysis.bench import peak_rss_MiB
 
         before = peak_rss_MiB()  # the interpreter with numpy, gymnasium, numba and hev_gym
         out = {"num_envs": n,

@@ -27,7 +27,7 @@ if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
 from hev_gym.components import ice  # noqa: E402
-from hev_gym.constants import RPM_TO_RAD_S  # noqa: E402
+from hev_gym.core.constants import RPM_TO_RAD_S  # noqa: E402
 
 OUT = ROOT / "docs" / "results" / "ice_engines.json"
 

@@ -16,7 +16,7 @@ Every page is generated, so it cannot drift from the code:
   the info and reward-term keys of one real step of each env.
 
 * each component page has a "Validation figures" section: PNGs drawn from the model
-  (with ``hev_gym.plots`` where a map exists) and a one-line caption naming the thesis
+  (with ``hev_gym.analysis.plots`` where a map exists) and a one-line caption naming the thesis
   figure or table it checks, with the model's values beside the thesis's.
 
 Without a flag the markdown is written (fast; the captions' numbers are recomputed).
@@ -87,7 +87,7 @@ PAGES = [
         designs=[("hev_gym.components.ice:EngineDesign", "ice", "TOML table `[ice]`")],
         example='''
 from hev_gym.components.ice import T8_ENGINE
-from hev_gym.constants import RPM_TO_RAD_S
+from hev_gym.core.constants import RPM_TO_RAD_S
 
 engine = T8_ENGINE.build()                      # App. B cycle on a (kt, ωt) grid, once, cached
 w = 2600 * RPM_TO_RAD_S
@@ -107,7 +107,7 @@ print({k: f"{float(v) / 1e3:.1f} kW" for k, v in flows.items()})
         designs=[("hev_gym.components.etm:MotorDesign", "etm", "TOML table `[etm]`")],
         example='''
 from hev_gym.components.etm import MotorDesign
-from hev_gym.constants import RPM_TO_RAD_S
+from hev_gym.core.constants import RPM_TO_RAD_S
 
 motor = MotorDesign().build(bus_voltage_V=600.0)   # the T4 motor; maps built once, cached
 w, t = 3000 * RPM_TO_RAD_S, 200.0
@@ -289,12 +289,12 @@ print(f"of a 2 kg burn with 29.5 kg used, {float(tank.burnable_kg(29.5, 2.0)):.3
         slug="powertrain",
         title="Powertrain, power split (PSD) and A-ECMS",
         thesis="§3 (vehicle model: path torques (7), (8), energies (19)-(21)), §6 (power split device: Fig. 18, ECMS (22), split (23), A-ECMS (24))",
-        modules=["hev_gym.powertrain", "hev_gym.psd", "hev_gym.kernels.powertrain", "hev_gym.kernels.tables",
-                 "agents.aecms"],
-        designs=[("hev_gym.psd:PsdDesign", "psd", "TOML table `[psd]`")],
+        modules=["hev_gym.sim.powertrain", "hev_gym.components.psd", "hev_gym.kernels.powertrain", "hev_gym.kernels.tables",
+                 "hev_gym.agents.aecms"],
+        designs=[("hev_gym.components.psd:PsdDesign", "psd", "TOML table `[psd]`")],
         example='''
 import hev_gym
-from hev_gym.powertrain import Powertrain
+from hev_gym.sim.powertrain import Powertrain
 
 vehicle = hev_gym.load_vehicle("thesis_neutral").build()
 pt = Powertrain(vehicle)                        # gear + shift timer, SOC, fuel, A-ECMS memory, audit
@@ -312,10 +312,10 @@ print("energy audit closes to float precision:", abs(pt.audit()["relative_error"
         slug="driver",
         title="Driver (thesis §4) and drive-cycle follower",
         thesis="§4; equations (10)-(16)",
-        modules=["hev_gym.driver", "hev_gym.cycle_driver"],
+        modules=["hev_gym.components.driver", "hev_gym.sim.cycle_driver"],
         designs=[
-            ("hev_gym.driver:DriverDesign", "driver", "TOML table `[driver]`"),
-            ("hev_gym.cycle_driver:CycleFollowerDesign", "cycle_driver", "HEVCycle-v0's follower (not in TOML)"),
+            ("hev_gym.components.driver:DriverDesign", "driver", "TOML table `[driver]`"),
+            ("hev_gym.sim.cycle_driver:CycleFollowerDesign", "cycle_driver", "HEVCycle-v0's follower (not in TOML)"),
         ],
         example='''
 import hev_gym
@@ -332,24 +332,24 @@ for name in ("thesis_eco", "thesis_sport"):     # the aggressiveness of T16 and 
         title="Chassis (MuJoCo, point and 1-D)",
         thesis="§3.1, §5 (Robotran in the thesis); equations (1)-(6), (9), (17), (18), (90)",
         modules=[
-            "hev_gym.chassis",
-            "hev_gym.chassis.base",
-            "hev_gym.chassis.mujoco_chassis",
-            "hev_gym.chassis.point",
-            "hev_gym.chassis.longitudinal",
+            "hev_gym.sim.chassis",
+            "hev_gym.sim.chassis.base",
+            "hev_gym.sim.chassis.mujoco_chassis",
+            "hev_gym.sim.chassis.point",
+            "hev_gym.sim.chassis.longitudinal",
         ],
         designs=[
-            ("hev_gym.vehicle:ChassisDesign", "chassis", "TOML table `[chassis]`"),
-            ("hev_gym.chassis.base:ChassisOptions", "chassis_options", "numerical options (`make_chassis(..., **options)`)"),
+            ("hev_gym.components.vehicle:ChassisDesign", "chassis", "TOML table `[chassis]`"),
+            ("hev_gym.sim.chassis.base:ChassisOptions", "chassis_options", "numerical options (`make_chassis(..., **options)`)"),
             (
-                "hev_gym.chassis.longitudinal:LongitudinalChassisDesign",
+                "hev_gym.sim.chassis.longitudinal:LongitudinalChassisDesign",
                 "longitudinal",
                 "HEVCycle-v0's 1-D chassis, filled by `from_vehicle`",
             ),
         ],
         example='''
 import hev_gym
-from hev_gym.chassis import WheelCommand, make_chassis
+from hev_gym.sim.chassis import WheelCommand, make_chassis
 
 vehicle = hev_gym.load_vehicle("thesis_neutral").build()
 car = make_chassis("point", vehicle)            # or "mujoco" (HEVLap-v0's default)
@@ -727,13 +727,13 @@ def _plt() -> Any:
 
 @contextlib.contextmanager
 def _caught_plot() -> Iterator[list[Any]]:
-    """Yield a list that receives the figure a ``hev_gym.plots`` map function draws.
+    """Yield a list that receives the figure a ``hev_gym.analysis.plots`` map function draws.
 
     Those functions end with ``plots._save(fig, path)``; it is swapped here for one that
     keeps the figure open, so the page can add the thesis's values to the package's own
     map and save it at the docs' size.
     """
-    from hev_gym import plots
+    from hev_gym.analysis import plots
 
     caught: list[Any] = []
     saved = plots._save
@@ -758,7 +758,7 @@ def save_figure(fig: Any, path: Path) -> int:
 
 
 def _rpm(w_rad_s: Any) -> Any:
-    from hev_gym.constants import RAD_S_TO_RPM
+    from hev_gym.core.constants import RAD_S_TO_RPM
 
     return w_rad_s * RAD_S_TO_RPM
 
@@ -784,7 +784,7 @@ def ice_figures() -> list[Figure]:
     import numpy as np
 
     from hev_gym.components.ice import T8_ENGINE
-    from hev_gym.constants import RPM_TO_RAD_S
+    from hev_gym.core.constants import RPM_TO_RAD_S
 
     engine = T8_ENGINE.build()
     s = engine.summary()
@@ -802,7 +802,7 @@ def ice_figures() -> list[Figure]:
         return p_kW * 1e3 / (rpm * RPM_TO_RAD_S)
 
     def bsfc_map():
-        from hev_gym import plots
+        from hev_gym.analysis import plots
 
         with _caught_plot() as caught:
             plots.engine_bsfc_map(engine, "unused.png", title="T8 engine: BSFC map (thesis Fig. 52)")
@@ -846,7 +846,7 @@ def ice_figures() -> list[Figure]:
         Figure(
             "ice_bsfc_map.png",
             "BSFC map of the T8 engine with the thesis's and the model's torque and power maxima",
-            f"BSFC map of the T8 engine, `hev_gym.plots.engine_bsfc_map` — checks thesis Fig. 52 and the "
+            f"BSFC map of the T8 engine, `hev_gym.analysis.plots.engine_bsfc_map` — checks thesis Fig. 52 and the "
             f"T8 maxima of §11.4: max torque {m_tq:.1f} N·m at {m_tq_rpm:.0f} rpm (thesis "
             f"{T8_MAX_TORQUE[0]} N·m at {T8_MAX_TORQUE[1]:.0f} rpm), max power {m_p:.2f} kW at "
             f"{m_p_rpm:.0f} rpm (thesis {T8_MAX_POWER[0]} kW at {T8_MAX_POWER[1]:.0f} rpm); the thesis "
@@ -872,7 +872,7 @@ def etm_figures() -> list[Figure]:
     import numpy as np
 
     from hev_gym.components.etm import MotorDesign
-    from hev_gym.constants import RPM_TO_RAD_S
+    from hev_gym.core.constants import RPM_TO_RAD_S
 
     motor = MotorDesign().build(max_shaft_speed_rad_s=7500 * RPM_TO_RAD_S, bus_voltage_V=600.0)
     s = motor.summary()
@@ -883,7 +883,7 @@ def etm_figures() -> list[Figure]:
     eff_peak = float(np.nanmax(motor.efficiency(torque_grid, np.broadcast_to(w[1:], torque_grid.shape))))
 
     def eff_map():
-        from hev_gym import plots
+        from hev_gym.analysis import plots
 
         with _caught_plot() as caught:
             plots.motor_efficiency_map(motor, "unused.png", title="T4 motor: efficiency map (thesis Fig. 29)")
@@ -993,7 +993,7 @@ def etm_figures() -> list[Figure]:
         Figure(
             "etm_efficiency_map.png",
             "Efficiency map of the T4 motor, motoring and generating",
-            f"Efficiency map of the T4 motor (600 V bus, 7500 rpm), `hev_gym.plots.motor_efficiency_map` — "
+            f"Efficiency map of the T4 motor (600 V bus, 7500 rpm), `hev_gym.analysis.plots.motor_efficiency_map` — "
             f"checks thesis Fig. 29 (shape; the thesis prints no efficiency value; model peak "
             f"{100 * eff_peak:.1f} %) and the T4 corner: {s['max_torque_Nm']:.0f} N·m at "
             f"{s['base_speed_rpm']:.0f} rpm (thesis {T4['torque_Nm']:.0f} N·m at {T4['base_rpm']:.0f} rpm).",
@@ -1390,7 +1390,7 @@ def fuel_tank_figures() -> list[Figure]:
 def fuel_tank_note() -> str:
     """Return the one-line validation of the tank (the values of Fig. 84/91/98 and (85)(86))."""
     from hev_gym.components.fuel_tank import FuelTankDesign
-    from hev_gym.constants import GASOLINE_LHV_J_KG
+    from hev_gym.core.constants import GASOLINE_LHV_J_KG
 
     tank = FuelTankDesign().build()
     return (

@@ -32,8 +32,8 @@ def lap(vehicle, chassis: str = "mujoco"):
     import gymnasium as gym
 
     import hev_gym  # noqa: F401 - registers the env ids
-    from agents.aecms import AECMSPolicy
-    from hev_gym.evaluate import run_episode
+    from hev_gym.agents.aecms import AECMSPolicy
+    from hev_gym.envs.evaluate import run_episode
 
     env = gym.make("HEVLap-v0", vehicle=vehicle, chassis=chassis, objective="thesis")
     row, trace = run_episode(env, AECMSPolicy(env), seed=0)
@@ -46,7 +46,7 @@ def main(argv: list[str] | None = None) -> int:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from hev_gym.vehicle import load_vehicle
+    from hev_gym.components.vehicle import load_vehicle
 
     sweep = []
     for kv in KV:
@@ -64,7 +64,7 @@ def main(argv: list[str] | None = None) -> int:
                          "pedal_reversals": row["pedal_reversals"], "thesis_lap_time_s": t,
                          "thesis_energy_MJ": e, "kv_per_s": env.unwrapped.design.driver.kv_per_s})
         if name == "thesis_neutral":
-            from hev_gym import plots
+            from hev_gym.analysis import plots
 
             tmp = GALLERY / "_pedal"
             paths = plots.lap_figures(env, trace, tmp, prefix="lap")

@@ -7,7 +7,7 @@
 ``docs/results/commands.txt``), named ``GROUP_sSEED``: one group per algorithm or ablation
 variant, one run per training seed. The script evaluates every model deterministically on
 WLTC (trained) and on UDDS, HWFET and NEDC (never seen in training) with
-:func:`hev_gym.evaluate.run_episode`, corrects each run's SOC change at the η that
+:func:`hev_gym.envs.evaluate.run_episode`, corrects each run's SOC change at the η that
 ``hev-gym compare`` found for that cycle (the DP's marginal cost of charge, read from
 ``docs/results/CYCLE.json``, so the numbers sit beside the comparison tables), and writes
 
@@ -54,7 +54,7 @@ def _eta(cycle: str) -> float:
 
 
 def _corrected(row: dict[str, Any], pack_J: float, eta: float) -> float:
-    from hev_gym.objective import fuel_L_per_100km, soc_corrected_fuel_kg
+    from hev_gym.kernels.objective import fuel_L_per_100km, soc_corrected_fuel_kg
 
     kg = soc_corrected_fuel_kg(row["fuel_g"] / 1000.0, row["soc_start"], row["soc_end"], pack_J, eta)
     return float(fuel_L_per_100km(kg, row["distance_m"]))
@@ -70,9 +70,9 @@ def _env(card: dict[str, Any], cycle: str) -> Any:
 
 def evaluate(runs: Path) -> dict[str, Any]:
     """Return the JSON of every run in ``runs`` on the four cycles (see the module doc)."""
-    from agents.aecms import AECMSPolicy
-    from agents.sb3 import load_model
-    from hev_gym.evaluate import run_episode
+    from hev_gym.agents.aecms import AECMSPolicy
+    from hev_gym.agents.sb3 import load_model
+    from hev_gym.envs.evaluate import run_episode
 
     cards = sorted(runs.glob("*_s[0-9]*.json"))
     if not cards:

@@ -9,7 +9,7 @@ the thesis's T15-T24 and every mass of its Fig. 84/91/98 is put beside the model
 * T15/T19/T23 (power split): computed from the built vehicle (`Vehicle.info()`);
 * T16/T20/T24 (parametrisation): the vehicle's design as loaded from its TOML, which must
   transcribe the table exactly, and the battery pack that the cell rounding builds from it;
-* T17/T21 (and T25, sport) pure performance: `hev_gym.performance.run_performance`;
+* T17/T21 (and T25, sport) pure performance: `hev_gym.analysis.performance.run_performance`;
 * T18/T22 and the lap times and energies of the text: one lap of the thesis task on the
   MuJoCo chassis, as stored in docs/results/driver.json (`python docs/make_driver.py`);
 * Fig. 84/91/98 and the total masses of the text: `Vehicle.mass_budget`.
@@ -208,8 +208,8 @@ def _tolerance(group: str, key: str) -> str:
 
 def model_values(name: str) -> dict[str, dict[str, float | None]]:
     """Return the model's values of one vehicle, keyed like THESIS[name]."""
-    from hev_gym.performance import run_performance
-    from hev_gym.vehicle import load_vehicle
+    from hev_gym.analysis.performance import run_performance
+    from hev_gym.components.vehicle import load_vehicle
 
     design = load_vehicle(name)
     vehicle = design.build()
@@ -240,7 +240,7 @@ def model_values(name: str) -> dict[str, dict[str, float | None]]:
 
 def _stored_lap(name: str) -> dict[str, float]:
     """Return the lap values of docs/results/driver.json (MuJoCo chassis, thesis task)."""
-    from hev_gym.constants import GASOLINE_DENSITY_KG_L, GASOLINE_LHV_J_KG
+    from hev_gym.core.constants import GASOLINE_DENSITY_KG_L, GASOLINE_LHV_J_KG
 
     row = next(r for r in json.loads(DRIVER_RESULTS.read_text())["vehicles"] if r["vehicle"] == name)
     fuel_kg = row["fuel_g"] / 1e3

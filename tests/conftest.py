@@ -1,4 +1,4 @@
-"""Test-suite settings: the on-disk cycle cache of hev_gym.cycles lives in a folder of this
+"""Test-suite settings: the on-disk cycle cache of hev_gym.sim.cycles lives in a folder of this
 session, so the suite neither reads nor writes the user's cache."""
 
 from __future__ import annotations

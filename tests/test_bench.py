@@ -9,7 +9,7 @@ import types
 
 import pytest
 
-import hev_gym.bench as bench
+import hev_gym.analysis.bench as bench
 
 SPEC_KEYS = [
     "lap_mujoco_realtime_factor", "mujoco_floor_realtime_factor", "lap_point_realtime_factor",
@@ -59,7 +59,7 @@ def test_a_subprocess_reports_its_own_peak_not_its_parents():
     import numpy as np
 
     ballast = np.ones(200 * 2**20 // 8)  # 200 MiB in this process
-    code = "import hev_gym.bench as b; print(b.peak_rss_MiB())"
+    code = "import hev_gym.analysis.bench as b; print(b.peak_rss_MiB())"
     child = float(subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                                  check=True).stdout)
     assert child < bench.peak_rss_MiB() - 150.0
@@ -87,7 +87,7 @@ def test_goals_are_those_of_spec_10():
 
 
 def _fake_bench(monkeypatch):
-    import agents.dp
+    import hev_gym.agents.dp
 
     fake = {
         "maps": types.SimpleNamespace(measure=lambda: {"maps_build_wall_s": 0.1}),
@@ -110,7 +110,7 @@ def _fake_bench(monkeypatch):
     ran = []
     monkeypatch.setattr(bench, "_load", lambda name: fake[name])
     monkeypatch.setattr(bench, "run_script", lambda name, *a, **k: ran.append((name, a)) or scripts[name])
-    monkeypatch.setattr(agents.dp, "solve_dp", lambda *a, **k: types.SimpleNamespace(wall_s=1.5))
+    monkeypatch.setattr(hev_gym.agents.dp, "solve_dp", lambda *a, **k: types.SimpleNamespace(wall_s=1.5))
     return ran
 
 

@@ -6,7 +6,7 @@ import json
 
 import pytest
 
-from hev_gym.cli import main
+from hev_gym.apps.cli import main
 
 INFO_KEYS = {
     "vehicle": None,

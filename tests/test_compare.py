@@ -8,7 +8,7 @@ import json
 import numpy as np
 import pytest
 
-from hev_gym.compare import add_compare_parser, cmd_compare, compare, format_compare_table
+from hev_gym.analysis.compare import add_compare_parser, cmd_compare, compare, format_compare_table
 
 T_S = np.arange(0.0, 61.0)
 CYCLE = (T_S, np.interp(T_S, [0, 5, 25, 45, 55, 60], [0, 0, 12, 12, 0, 0]))
@@ -44,8 +44,8 @@ def test_rows_have_the_spec_keys_and_gaps(rows):
 
 
 def test_with_dp_fuel_is_corrected_at_the_dp_marginal_cost_of_charge(rows):
-    from hev_gym.constants import GASOLINE_DENSITY_KG_L, GASOLINE_LHV_J_KG
-    from hev_gym.vehicle import load_vehicle
+    from hev_gym.core.constants import GASOLINE_DENSITY_KG_L, GASOLINE_LHV_J_KG
+    from hev_gym.components.vehicle import load_vehicle
 
     pack = load_vehicle("thesis_neutral").battery.energy_J
     for r in rows:
@@ -88,7 +88,7 @@ def test_track_compare_has_a_dp_row_replayed_in_the_lap_env(tmp_path):
     assert dp["gap_to_dp_pct"] == 0.0
     assert dp["lap_time_s"] == pytest.approx(aecms["lap_time_s"], rel=0.02)  # the driver sets it
     assert dp["fuel_g"] != aecms["fuel_g"]  # a different split schedule
-    from hev_gym.compare import _make_env, compare_figures
+    from hev_gym.analysis.compare import _make_env, compare_figures
 
     paths = compare_figures(traces, _make_env("thesis_neutral", None, "reference", "point"),
                             tmp_path, prefix="reference")

@@ -1,4 +1,4 @@
-"""Tests for hev_gym.cycles: standard cycles, CSV/array input, errors and cycle queries."""
+"""Tests for hev_gym.sim.cycles: standard cycles, CSV/array input, errors and cycle queries."""
 
 from __future__ import annotations
 
@@ -9,8 +9,8 @@ import sys
 import numpy as np
 import pytest
 
-from hev_gym import cycles
-from hev_gym.cycles import (
+from hev_gym.sim import cycles
+from hev_gym.sim.cycles import (
     CYCLE_NAMES,
     KMH_PER_M_S,
     DriveCycle,

@@ -10,7 +10,7 @@ from pathlib import Path
 
 import pytest
 
-from hev_gym.cli import build_parser
+from hev_gym.apps.cli import build_parser
 
 ROOT = Path(__file__).resolve().parents[1]
 README = ROOT / "README.md"
@@ -141,7 +141,7 @@ def test_every_validation_figure_has_a_thesis_caption():
 
 
 def test_validation_figures_draw_small_pngs(tmp_path: Path):
-    # the two that draw on the package's own maps (hev_gym.plots), at the docs' size
+    # the two that draw on the package's own maps (hev_gym.analysis.plots), at the docs' size
     sizes = GEN.write_figures(tmp_path, ["ice", "etm"])
     expected = {f.file for slug in ("ice", "etm") for f in GEN.figures_of(slug)}
     assert set(sizes) == expected

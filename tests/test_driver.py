@@ -17,7 +17,7 @@ import pickle
 import numpy as np
 import pytest
 
-from hev_gym.driver import DriverDesign, PedalController, SteeringController, SteeringGains
+from hev_gym.components.driver import DriverDesign, PedalController, SteeringController, SteeringGains
 from hev_gym.kernels import driver as kernel
 
 RTOL = 1e-13

@@ -1,7 +1,7 @@
 """Pure performance tests (Part II §2, (100)–(111)) and ``hev-gym perf``.
 
 The thesis's own results (Part III T17, T21, T25) are compared in the module docstring of
-``hev_gym.performance`` and in docs/deviations/performance.md; here the checks are the
+``hev_gym.analysis.performance`` and in docs/deviations/performance.md; here the checks are the
 physics: finiteness, ranges, integrals, energy balance, force balance, monotone trends.
 """
 
@@ -14,9 +14,9 @@ import math
 import numpy as np
 import pytest
 
-from hev_gym.constants import GRAVITY_M_S2
-from hev_gym.perf_cli import add_perf_parser, format_performance, json_object
-from hev_gym.performance import (
+from hev_gym.core.constants import GRAVITY_M_S2
+from hev_gym.apps.perf_cli import add_perf_parser, format_performance, json_object
+from hev_gym.analysis.performance import (
     KMH,
     PERFORMANCE_KEYS,
     THESIS_RESULTS,
@@ -29,8 +29,8 @@ from hev_gym.performance import (
     top_speed,
     tractive_force_N,
 )
-from hev_gym.powertrain import path_limits
-from hev_gym.vehicle import BUNDLED_VEHICLES, load_vehicle
+from hev_gym.sim.powertrain import path_limits
+from hev_gym.components.vehicle import BUNDLED_VEHICLES, load_vehicle
 
 V100 = 100.0 * KMH
 

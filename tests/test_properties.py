@@ -29,8 +29,8 @@ from hypothesis import strategies as st
 
 from hev_gym.design.space import PARAMETERS, DesignSpace
 from hev_gym.envs.cycle import HEVCycleEnv
-from hev_gym.powertrain import LOSS_NAMES
-from hev_gym.vehicle import VehicleDesign, load_vehicle
+from hev_gym.sim.powertrain import LOSS_NAMES
+from hev_gym.components.vehicle import VehicleDesign, load_vehicle
 
 BASE = load_vehicle("thesis_neutral")
 SPACE = DesignSpace("all")

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from hev_gym.psd import (
+from hev_gym.components.psd import (
     PsdDesign,
     adapt_equivalence_factor,
     equivalent_fuel_rate_kg_s,

@@ -1,4 +1,4 @@
-"""Tests of hev_gym/tracks.py, its kernel hev_gym/kernels/track.py and the bundled
+"""Tests of hev_gym/sim/tracks.py, its kernel hev_gym/kernels/track.py and the bundled
 tracks/*.json (thesis §4.1, §4.3, Part II §3.4)."""
 
 from __future__ import annotations
@@ -16,10 +16,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from hev_gym import tracks as T
+from hev_gym.sim import tracks as T
 from hev_gym.kernels import track as kt
 from hev_gym.kernels.jit import jit
-from hev_gym.tracks import (
+from hev_gym.sim.tracks import (
     MIN_TURN_RADIUS_M,
     STRAIGHT_RADIUS_M,
     Track,
@@ -398,7 +398,7 @@ def test_bundled_lengths_and_character():
 
 
 def test_bundled_files_match_their_generator():
-    from tracks import make_tracks
+    from hev_gym.tracks import make_tracks
 
     for name, build in make_tracks.BUILDERS.items():
         on_disk = load_track(name)
@@ -724,7 +724,7 @@ def test_kernel_is_callable_from_compiled_code():
 
 def test_kernel_imports_no_scipy():
     # the kernel imports only math, typing, numpy and the kernel package (the k-d tree of
-    # a global projection stays in hev_gym.tracks)
+    # a global projection stays in hev_gym.sim.tracks)
     tree = ast.parse(Path(kt.__file__).read_text(encoding="utf-8"))
     names = {a.name for n in ast.walk(tree) if isinstance(n, ast.Import) for a in n.names}
     names |= {n.module for n in ast.walk(tree) if isinstance(n, ast.ImportFrom)}
@@ -735,7 +735,7 @@ def test_kernel_imports_no_scipy():
 _PLAIN_PYTHON = """
 import json
 import numpy as np
-from hev_gym.tracks import load_track
+from hev_gym.sim.tracks import load_track
 track = load_track("reference")
 s = np.linspace(-20.0, 950.0, 9)
 x, y = track.position(s)

@@ -22,7 +22,7 @@ from collections.abc import Iterator
 from types import ModuleType
 from typing import Any
 
-PACKAGES = ("hev_gym", "agents")
+PACKAGES = ("hev_gym", "hev_gym.agents")
 
 EXCLUDED_MODULES: set[str] = set()
 
@@ -116,10 +116,10 @@ def test_walk_finds_the_packages():
     mods = _modules()
     for expected in (
         "hev_gym.components.ice",
-        "hev_gym.chassis.point",
+        "hev_gym.sim.chassis.point",
         "hev_gym.envs.lap",
         "hev_gym.design.optimize",
-        "agents.aecms",
+        "hev_gym.agents.aecms",
     ):
         assert expected in mods
     assert not EXCLUDED_MODULES & set(mods)

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from hev_gym.vehicle import (
+from hev_gym.components.vehicle import (
     BUNDLED_VEHICLES,
     VehicleDesign,
     design_from_toml,

@@ -6,7 +6,7 @@ import imageio_ffmpeg
 import numpy as np
 import pytest
 
-from hev_gym.cli import main
+from hev_gym.apps.cli import main
 
 
 @pytest.mark.parametrize("chassis, camera", [("point", "top"), ("mujoco", "chase")])

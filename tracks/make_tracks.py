@@ -10,7 +10,7 @@ thesis's reference track (Part II §2.7, §3.4, Fig. 73 / Fig. 80) is only shown
 figure, so ``reference`` is drawn in its spirit, like the thesis's own tool: a few
 check-points joined by the periodic cubic spline (§4.1), scaled so the lap is 900.21 m.
 ``fast`` and ``city`` are straights joined by circular corners
-(:func:`hev_gym.tracks.rounded_polygon`). Coordinates are rounded to the millimetre.
+(:func:`hev_gym.sim.tracks.rounded_polygon`). Coordinates are rounded to the millimetre.
 """
 
 from __future__ import annotations
@@ -22,7 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
-from hev_gym.tracks import DEFAULT_WIDTH_M, Track, rounded_polygon
+from hev_gym.sim.tracks import DEFAULT_WIDTH_M, Track, rounded_polygon
 
 TRACK_DIR = Path(__file__).resolve().parent
 

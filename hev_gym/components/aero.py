@@ -36,8 +36,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike
 
-from hev_gym.checks import require_range
-from hev_gym.constants import AIR_DENSITY_KG_M3
+from hev_gym.core.checks import require_range
+from hev_gym.core.constants import AIR_DENSITY_KG_M3
 
 # --------------------------------------------------------------------------- design
 

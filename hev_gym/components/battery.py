@@ -28,7 +28,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import ArrayLike
 
-from hev_gym.checks import require_range
+from hev_gym.core.checks import require_range
 from hev_gym.kernels.powertrain import combined_model_ocv_many
 
 _SOC_MODEL_EPS = 0.01

@@ -38,7 +38,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike
 
-from hev_gym.checks import require_range
+from hev_gym.core.checks import require_range
 from hev_gym.kernels import driveline as kernel
 
 WHEEL_ORDER = ("front_left", "front_right", "rear_left", "rear_right")

@@ -70,9 +70,9 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike
 
-from hev_gym.checks import require_int, require_range
-from hev_gym.constants import AMBIENT_C, RAD_S_TO_RPM, RPM_TO_RAD_S
-from hev_gym.maps import GridMap2D
+from hev_gym.core.checks import require_int, require_range
+from hev_gym.core.constants import AMBIENT_C, RAD_S_TO_RPM, RPM_TO_RAD_S
+from hev_gym.components.maps import GridMap2D
 
 # --------------------------------------------------------------------------- fixed constants
 
@@ -1193,7 +1193,7 @@ class Motor:
         the fraction of :meth:`max_torque_Nm_at`), and on that grid (n_w, n_f)
         ``total_loss_W`` (QCu + QS,Fe + QR,Fe + QWF), ``winding_C`` and ``magnet_C``. For
         the compiled kernels (``hev_gym.kernels.tables``); bilinear and clamped
-        like :class:`~hev_gym.maps.GridMap2D`.
+        like :class:`~hev_gym.components.maps.GridMap2D`.
         """
         return {
             "speed_rad_s": self._speeds.copy(),

@@ -19,8 +19,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike
 
-from hev_gym.checks import require_range
-from hev_gym.constants import GASOLINE_DENSITY_KG_L, GASOLINE_LHV_J_KG
+from hev_gym.core.checks import require_range
+from hev_gym.core.constants import GASOLINE_DENSITY_KG_L, GASOLINE_LHV_J_KG
 
 
 @dataclass(frozen=True)

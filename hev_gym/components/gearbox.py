@@ -51,8 +51,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike
 
-from hev_gym.checks import require_range
-from hev_gym.constants import RPM_TO_RAD_S
+from hev_gym.core.checks import require_range
+from hev_gym.core.constants import RPM_TO_RAD_S
 from hev_gym.kernels.driveline import broadcast_flat
 from hev_gym.kernels.powertrain import schedule_gear_many
 

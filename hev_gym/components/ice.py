@@ -45,9 +45,9 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike
 
-from hev_gym.checks import require_int, require_range
-from hev_gym.constants import GASOLINE_LHV_J_KG, RAD_S_TO_RPM, RPM_TO_RAD_S, STOICH_AIR_FUEL
-from hev_gym.maps import GridMap2D
+from hev_gym.core.checks import require_int, require_range
+from hev_gym.core.constants import GASOLINE_LHV_J_KG, RAD_S_TO_RPM, RPM_TO_RAD_S, STOICH_AIR_FUEL
+from hev_gym.components.maps import GridMap2D
 
 # =============================================================================== constants
 

@@ -20,7 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike
 
-from hev_gym.checks import require_range
+from hev_gym.core.checks import require_range
 
 _DUTY_TOL = 1e-12
 """Tolerance of the duty-range checks, so that a battery voltage exactly on a range end

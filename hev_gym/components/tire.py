@@ -64,7 +64,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike
 
-from hev_gym.checks import require_range
+from hev_gym.core.checks import require_range
 from hev_gym.kernels import tire as kernel
 from hev_gym.kernels.tire import (
     ALIGNING_1987,

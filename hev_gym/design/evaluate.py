@@ -14,12 +14,12 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from hev_gym.vehicle import VehicleDesign, load_vehicle
+from hev_gym.components.vehicle import VehicleDesign, load_vehicle
 
 if TYPE_CHECKING:
     import gymnasium as gym
 
-    from hev_gym.evaluate import Policy
+    from hev_gym.envs.evaluate import Policy
 
 POLICIES = ("aecms", "rule")
 """Built-in policies; any other value is the path of a saved SB3 model (.zip)."""
@@ -73,14 +73,14 @@ def make_lap_env(design: VehicleDesign, alpha: float, chassis: str, track: str) 
 def make_policy(policy: str, env: Any) -> Policy:
     """Return the policy object for ``policy`` (a built-in name or an SB3 model path)."""
     if policy == "aecms":
-        from agents.aecms import AECMSPolicy
+        from hev_gym.agents.aecms import AECMSPolicy
 
         return AECMSPolicy(env)
     if policy == "rule":
-        from agents.rule_based import RuleBasedPolicy
+        from hev_gym.agents.rule_based import RuleBasedPolicy
 
         return RuleBasedPolicy(env)
-    from agents.sb3 import load_model
+    from hev_gym.agents.sb3 import load_model
 
     return load_model(check_policy(policy), env)
 
@@ -88,14 +88,14 @@ def make_policy(policy: str, env: Any) -> Policy:
 def unbuildable_objective(base: str | Path | VehicleDesign, alpha: float, track: str = "reference") -> float:
     """Return the FO of a candidate that never leaves the start line (Part II §3.5).
 
-    The env's failure penalty (:func:`hev_gym.objective.failure_objective`) at zero
+    The env's failure penalty (:func:`hev_gym.kernels.objective.failure_objective`) at zero
     distance (clipped to 1 m there), with HEVLap-v0's time limit, the lap length and the
     energy cap (a full tank plus a full battery) of the base vehicle: worse than every
     candidate that moves. Needs no build, so it holds even when nothing builds.
     """
-    from hev_gym.constants import GASOLINE_LHV_J_KG
-    from hev_gym.objective import failure_objective
-    from hev_gym.tracks import load_track
+    from hev_gym.core.constants import GASOLINE_LHV_J_KG
+    from hev_gym.kernels.objective import failure_objective
+    from hev_gym.sim.tracks import load_track
 
     d = load_vehicle(base)
     cap_J = d.fuel_tank.initial_mass_kg * GASOLINE_LHV_J_KG + d.battery.energy_J
@@ -153,7 +153,7 @@ def evaluate_candidate(
     except ValueError as e:
         return _result(unbuildable_objective(base, alpha, track), None, None, False, UNBUILDABLE,
                        time.perf_counter() - t0, 0.0, str(e))
-    from hev_gym.evaluate import run_episode
+    from hev_gym.envs.evaluate import run_episode
 
     try:
         pol = make_policy(policy, env)  # a model that cannot be loaded is the loop's error
@@ -171,7 +171,7 @@ def evaluate_candidate(
     if not math.isfinite(fo):  # never tell CMA-ES a NaN
         fo = _penalty(env.unwrapped, alpha, float(row["distance_m"]))
         failure = failure or "instability"
-    from hev_gym.report import candidate_lap
+    from hev_gym.analysis.report import candidate_lap
 
     return _result(fo, row["lap_time_s"], float(row["energy_MJ"]), bool(row["completed"]),
                    failure, time.perf_counter() - t0, float(row["distance_m"]), None,
@@ -179,7 +179,7 @@ def evaluate_candidate(
 
 
 def _penalty(env, alpha: float, distance_m: float) -> float:
-    from hev_gym.objective import failure_objective
+    from hev_gym.kernels.objective import failure_objective
 
     return failure_objective(distance_m, env.total_distance_m, env.max_time_s, float(alpha),
                              env.energy_cap_J)

@@ -52,7 +52,7 @@ from hev_gym.design.evaluate import (
     make_policy,
 )
 from hev_gym.design.space import DesignSpace
-from hev_gym.vehicle import VehicleDesign, load_vehicle
+from hev_gym.components.vehicle import VehicleDesign, load_vehicle
 
 SIGMA0 = 0.3
 """Initial CMA-ES step size σ0 in the normalised space [0, 1]^d."""
@@ -336,7 +336,7 @@ def optimize(
         out: output directory: checkpoint.pkl, history.csv/json (history.json with each
             candidate's lap), best.toml/json, convergence.png, the best design's lap figures
             (``best_*.png``) and record (``best_*.lap.json``) and, with ``figures``,
-            report.html (:mod:`hev_gym.report`).
+            report.html (:mod:`hev_gym.analysis.report`).
         resume: continue the run checkpointed in ``out`` (same settings; the generation
             budget, workers and Ray may change).
         base_vehicle: the vehicle whose other parameters the candidates keep.
@@ -595,7 +595,7 @@ def _finish(space, base, history, gens, reason, out: Path, alpha, chassis, polic
         "base_FO": history[0]["FO"], "best": best_row,
     })
     if figures:
-        from hev_gym.report import build_report
+        from hev_gym.analysis.report import build_report
 
         files["report"] = build_report(out, title=f"hev-gym design run: αFO = {alpha:g}")
     return OptimizeResult(
@@ -618,9 +618,9 @@ def _write_progress(space, history, gens, reason, out: Path, alpha) -> dict[str,
 
 
 def _best_lap_figures(design, alpha, chassis, policy, track, seed, out: Path) -> list[Path]:
-    from hev_gym.evaluate import run_episode
-    from hev_gym.plots import lap_figures
-    from hev_gym.report import write_run_record
+    from hev_gym.envs.evaluate import run_episode
+    from hev_gym.analysis.plots import lap_figures
+    from hev_gym.analysis.report import write_run_record
 
     env = make_lap_env(design, alpha, chassis, track)
     try:

@@ -1,6 +1,6 @@
 """The design space of the optimisation loop (Part II §3.2–§3.3): named parameters with
 ranges, the normalisation (114) to [0, 1] and the data conditioner that turns a point of
-[0, 1]^d into a buildable :class:`~hev_gym.vehicle.VehicleDesign`.
+[0, 1]^d into a buildable :class:`~hev_gym.components.vehicle.VehicleDesign`.
 
 Parameters are addressed by the canonical dotted names of SPEC §2.12
 (``"etm.outer_stator_radius_m"``). The gear ratios are the one exception: the thesis
@@ -25,8 +25,8 @@ from typing import Any
 
 import numpy as np
 
-from hev_gym.checks import require_int, require_range, unknown_name_error
-from hev_gym.vehicle import VehicleDesign, load_vehicle
+from hev_gym.core.checks import require_int, require_range, unknown_name_error
+from hev_gym.components.vehicle import VehicleDesign, load_vehicle
 
 N_GEARS = 6
 RATIO_FIRST = "gearbox.ratio_1"

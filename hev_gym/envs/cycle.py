@@ -16,23 +16,23 @@ import numpy as np
 from gymnasium import spaces
 from numpy.typing import ArrayLike
 
-from hev_gym.chassis.longitudinal import LongitudinalChassisDesign
-from hev_gym.checks import unknown_name_error
-from hev_gym.constants import GASOLINE_LHV_J_KG
-from hev_gym.cycle_driver import CycleFollowerDesign
-from hev_gym.cycles import DriveCycle, load_cycle
+from hev_gym.sim.chassis.longitudinal import LongitudinalChassisDesign
+from hev_gym.core.checks import unknown_name_error
+from hev_gym.core.constants import GASOLINE_LHV_J_KG
+from hev_gym.sim.cycle_driver import CycleFollowerDesign
+from hev_gym.sim.cycles import DriveCycle, load_cycle
 from hev_gym.envs.lifecycle import STEP_AFTER_END, STEP_BEFORE_RESET, ResetNeeded, copyable_state
 from hev_gym.envs.observations import POWERTRAIN_OBS_NAMES
 from hev_gym.kernels import cycle as kc
 from hev_gym.kernels.jit import FixedTypes
 from hev_gym.kernels.tables import powertrain_tables
-from hev_gym.objective import (
+from hev_gym.kernels.objective import (
     failure_objective,
     fuel_L_per_100km,
     soc_corrected_fuel_kg,
 )
-from hev_gym.powertrain import LOSS_NAMES
-from hev_gym.vehicle import Vehicle, VehicleDesign, load_vehicle
+from hev_gym.sim.powertrain import LOSS_NAMES
+from hev_gym.components.vehicle import Vehicle, VehicleDesign, load_vehicle
 
 CONTROL_MODES = ("split", "driver", "full")
 OBJECTIVES = ("charge_sustaining", "soc_corrected", "thesis")
@@ -61,7 +61,7 @@ SOC_TERMINAL_WEIGHT = 10.0
 SOC_CORRECTION_EFFICIENCY = 0.26
 """Equivalent engine-to-battery efficiency η of ``objective="soc_corrected"``: each joule of
 electrochemical energy costs 1/(η·LHV) of fuel, and no terminal term is paid, so the return
-is minus the SOC-corrected fuel (SAE J1711-style, :func:`hev_gym.objective.soc_corrected_fuel_kg`)
+is minus the SOC-corrected fuel (SAE J1711-style, :func:`hev_gym.kernels.objective.soc_corrected_fuel_kg`)
 in grams, less the tracking term. 0.26 is the marginal efficiency the charge-sustaining DP
 finds for ``thesis_neutral`` on WLTC, UDDS, HWFET and NEDC (0.253–0.272, ``compare``'s
 ``soc_correction_efficiency``): the price at which `compare` scores a run's SOC change."""
@@ -508,7 +508,7 @@ class HEVCycleEnv(gym.Env):
     A drive cycle (WLTC, NEDC, UDDS, HWFET, FTP-75 or any speed trace) driven by the
     thesis's parallel HEV (Part I) on a 1-D longitudinal chassis: me·dv/dt = F_axle −
     rolling resistance (9) − drag (96) − friction brakes, with the effective mass of (90)
-    in the engaged gear. A feed-forward + PI follower (``hev_gym.cycle_driver``) presses
+    in the engaged gear. A feed-forward + PI follower (``hev_gym.sim.cycle_driver``) presses
     the pedal to follow the trace; the agent replaces the power-split device
     (``control="split"``), the pedal (``"driver"``) or both (``"full"``). Each env step
     lasts ``dt`` seconds; inside it the pedal, gearbox, powertrain and chassis run at
@@ -751,7 +751,7 @@ class HEVCycleEnv(gym.Env):
     def split_inputs(self) -> dict[str, Any]:
         """Return what a power-split controller reads for the coming env step.
 
-        The keyword arguments of :func:`hev_gym.powertrain.aecms_split` (less ``s``): the
+        The keyword arguments of :func:`hev_gym.sim.powertrain.aecms_split` (less ``s``): the
         engaged gear, the wheel speed the powertrain is read at, the follower's throttle
         for the coming step (0 when it brakes), the SOC and the sub-step length — the same
         inputs :meth:`aecms_split` uses.

@@ -10,10 +10,10 @@ import numpy as np
 from gymnasium import spaces
 from numpy.typing import ArrayLike
 
-from hev_gym.chassis.base import make_chassis
-from hev_gym.checks import unknown_name_error
-from hev_gym.constants import GASOLINE_LHV_J_KG, GRAVITY_M_S2, RAD_S_TO_RPM
-from hev_gym.driver import PedalController, SteeringController
+from hev_gym.sim.chassis.base import make_chassis
+from hev_gym.core.checks import unknown_name_error
+from hev_gym.core.constants import GASOLINE_LHV_J_KG, GRAVITY_M_S2, RAD_S_TO_RPM
+from hev_gym.components.driver import PedalController, SteeringController
 from hev_gym.envs.lifecycle import STEP_AFTER_END, STEP_BEFORE_RESET, ResetNeeded, copyable_state
 from hev_gym.envs.observations import POWERTRAIN_OBS_NAMES
 from hev_gym.envs.render import CAMERAS as RENDER_CAMERAS
@@ -38,10 +38,10 @@ from hev_gym.kernels.powertrain import (
     P_GEAR,
     P_SOC,
 )
-from hev_gym.objective import FO_SCALE_S_PER_SQRT_J, failure_objective, lap_objective
-from hev_gym.powertrain import LOSS_NAMES, FlowRow, Powertrain
-from hev_gym.tracks import Track, load_track
-from hev_gym.vehicle import VehicleDesign, load_vehicle
+from hev_gym.kernels.objective import FO_SCALE_S_PER_SQRT_J, failure_objective, lap_objective
+from hev_gym.sim.powertrain import LOSS_NAMES, FlowRow, Powertrain
+from hev_gym.sim.tracks import Track, load_track
+from hev_gym.components.vehicle import VehicleDesign, load_vehicle
 
 CONTROL_MODES = ("split", "driver", "full")
 CHASSIS_KINDS = ("mujoco", "point")
@@ -203,7 +203,7 @@ class HEVLapEnv(gym.Env):
 
     In the endurance stint the driver's speed trace does not depend on the split, the
     final SOC is priced and the window binds, so the split is the decision: the DP
-    (``agents.dp.solve_lap_dp``) beats every constant split by about 10–15 % and A-ECMS beats them
+    (``hev_gym.agents.dp.solve_lap_dp``) beats every constant split by about 10–15 % and A-ECMS beats them
     too (tested on four tracks). ``control="full"`` with ``objective="thesis"`` is time
     against energy: where to lift, coast, regenerate and deploy.
 

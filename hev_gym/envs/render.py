@@ -1,7 +1,7 @@
 """Rendering of the envs: the frames, and where a display exists, the window.
 
 Frames (``rgb_array``, (H, W, 3) uint8, no display needed): HEVLap-v0 draws the track
-scene of :mod:`hev_gym.chassis.scene` from its ``chase`` or ``top`` camera where offscreen
+scene of :mod:`hev_gym.sim.chassis.scene` from its ``chase`` or ``top`` camera where offscreen
 OpenGL works (MuJoCo chassis), else a top-down image of the same track with the trace
 coloured by speed and the car (Pillow), and the HUD of :mod:`hev_gym.envs.hud` over either;
 HEVCycle-v0 draws the cycle's speed trace with the car on it.
@@ -199,7 +199,7 @@ def _mujoco_frame(env) -> np.ndarray | None:
                 # a GLFW context without a display is a fatal C error in MuJoCo: never try
                 env._gl_failed = True
                 return None
-            from hev_gym.chassis.scene import TrackScene
+            from hev_gym.sim.chassis.scene import TrackScene
 
             width, height = _size(env)
             env._renderer = TrackScene(chassis, env.track, width, height)
@@ -218,7 +218,7 @@ def _mujoco_frame(env) -> np.ndarray | None:
 
 def hud_values(env: HEVLapEnv) -> Any:
     """Return the :class:`~hev_gym.envs.hud.HudValues` of the env's current state."""
-    from hev_gym.constants import RAD_S_TO_RPM
+    from hev_gym.core.constants import RAD_S_TO_RPM
     from hev_gym.envs.hud import HudValues
 
     scale = getattr(env, "_hud_scale", None)
@@ -260,7 +260,7 @@ class _TopDown:
     def __init__(self, track: Any) -> None:
         from matplotlib import colormaps
 
-        from hev_gym.chassis.scene import KERB_CURVATURE_PER_M, KERB_WIDTH_M
+        from hev_gym.sim.chassis.scene import KERB_CURVATURE_PER_M, KERB_WIDTH_M
 
         n = max(8, int(np.ceil(track.length_m / 2.0)))
         s = np.linspace(0.0, track.length_m, n + 1)

@@ -25,7 +25,7 @@ from hev_gym.envs.cycle import (
     validate_kwargs,
 )
 from hev_gym.envs.lifecycle import STEP_BEFORE_RESET, ResetNeeded, copyable_state
-from hev_gym.vehicle import VehicleDesign, load_vehicle
+from hev_gym.components.vehicle import VehicleDesign, load_vehicle
 
 __all__ = ["HEVCycleVectorEnv"]
 
@@ -117,7 +117,7 @@ class HEVCycleVectorEnv(VectorEnv):
         except ValueError:
             allowed = ", ".join(m.value for m in AutoresetMode)
             raise ValueError(f"autoreset_mode={autoreset_mode!r} is not one of {allowed}") from None
-        from hev_gym.cycles import load_cycle
+        from hev_gym.sim.cycles import load_cycle
 
         self.num_envs = int(num_envs)
         self.autoreset_mode = mode

@@ -16,7 +16,7 @@ Modules (imports go downward only; none loads gymnasium, mujoco or scipy):
   physics-step loop around the C ``mj_step``.
 - ``track``: the track geometry of §4.1-§4.3: centreline position, heading and curvature
   at s, the projection (εsc, σt of (10)), Rturn (13)(15) and Lrs (13), over a per-track
-  ``TrackTables`` (the arc-length table of ``hev_gym.tracks``).
+  ``TrackTables`` (the arc-length table of ``hev_gym.sim.tracks``).
 - ``driver``: the thesis's driver (§4): steering (10) (PID on the lateral error, PD on
   the heading error at the look-ahead point, curvature feed-forward) and pedal (11)-(16)
   (stopping and security distances, throttle ramp, braking to vturn); its

@@ -2,7 +2,7 @@
 MuJoCo chassis's tyre and aero forces with its physics-step loop.
 
 The physics and the integration schemes are described where the chassis live
-(``hev_gym.chassis.longitudinal``, ``point`` and ``mujoco_chassis``); this module is
+(``hev_gym.sim.chassis.longitudinal``, ``point`` and ``mujoco_chassis``); this module is
 their one runtime copy. The tyre is ``hev_gym.kernels.tire``.
 
 Aerodynamics (96)-(99): ``aero_drag(k, v) = k·v·|v|`` is the drag (96) + the add-on's

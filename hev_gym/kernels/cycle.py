@@ -3,7 +3,7 @@
 One env step of a car of ``HEVCycle-v0`` is ``n_inner`` sub-steps of ``dt``:
 
 1. the pedal: the agent's, or the cycle follower's (feed-forward me·Δv*/Δt + Rx (9) +
-   Daero (96) and a PI on the speed error, with anti-windup; ``hev_gym.cycle_driver``);
+   Daero (96) and a PI on the speed error, with anti-windup; ``hev_gym.sim.cycle_driver``);
 2. the gearbox: a running 0.1 s shift counts down, else the schedule reads the pedal
    (:func:`~hev_gym.kernels.powertrain.shift_step`);
 3. the powertrain (:func:`~hev_gym.kernels.powertrain.solve_at_limits`), read at the
@@ -33,18 +33,18 @@ from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 
-from hev_gym.constants import RAD_S_TO_RPM
+from hev_gym.core.constants import RAD_S_TO_RPM
 from hev_gym.kernels import chassis as kch
 from hev_gym.kernels import powertrain as pk
 from hev_gym.kernels.jit import jit, parallel_jit, prange
-from hev_gym.objective import lap_objective
+from hev_gym.kernels.objective import lap_objective
 
 if TYPE_CHECKING:
-    from hev_gym.chassis.longitudinal import LongitudinalChassis
-    from hev_gym.cycle_driver import CycleFollower
-    from hev_gym.cycles import DriveCycle
+    from hev_gym.sim.chassis.longitudinal import LongitudinalChassis
+    from hev_gym.sim.cycle_driver import CycleFollower
+    from hev_gym.sim.cycles import DriveCycle
     from hev_gym.kernels.tables import PowertrainTables
-    from hev_gym.vehicle import Vehicle
+    from hev_gym.components.vehicle import Vehicle
 
 STATE_FIELDS = (
     "sub_steps",
@@ -120,7 +120,7 @@ ENERGY_FIELDS = (
     "driveline_inertia",
 )
 """Columns of a car's energy row [J] (the audit's terms; the losses in the order of
-``hev_gym.powertrain.LOSS_NAMES``)."""
+``hev_gym.sim.powertrain.LOSS_NAMES``)."""
 
 (
     E_FUEL, E_EC, E_WHEEL, E_WHEEL_POSITIVE, E_REGEN, E_LOSS_ICE, E_LOSS_CLUTCHES,

@@ -2,7 +2,7 @@
 
 The DP's state is the SOC, its decision the split u held over an env step of ``n_inner``
 sub-steps; the rest of the car (speed, gear, the follower's demand) is exogenous, recorded
-from a reference rollout (``agents.dp``). :func:`stage_transitions` runs the powertrain
+from a reference rollout (``hev_gym.agents.dp``). :func:`stage_transitions` runs the powertrain
 kernel for every env step × SOC node × split — the batch of the vector env, with the grid
 as its N — and :func:`backward_pass` the Bellman recursion on the SOC grid.
 

@@ -33,7 +33,7 @@ from hev_gym.kernels.jit import jit
 if TYPE_CHECKING:
     from hev_gym.components.brakes import Brakes
     from hev_gym.components.differential import Differential
-    from hev_gym.vehicle import Vehicle
+    from hev_gym.components.vehicle import Vehicle
 
 SPLIT_MODES = ("open", "lsd", "vectoring")
 """The differential's torque-split modes (§14); ``split_mode`` is the index in this tuple."""

@@ -19,7 +19,7 @@ vx nears the envelope or the driver's pace cap (an endurance stint's target spee
 none for the thesis driver). docs/deviations/lap.md gives the reasons.
 
 Every kernel reads a :class:`DriverTables` (built by :func:`driver_tables` from a
-``hev_gym.driver.PedalController`` and ``SteeringController``) and the driver's memory,
+``hev_gym.components.driver.PedalController`` and ``SteeringController``) and the driver's memory,
 a float64 array: the pedal's of :data:`N_PEDAL_STATE` entries (``PEDAL_*`` indices), the
 steering's of :data:`N_STEER_STATE` (``STEER_*``). The kernels update the memory in place.
 """
@@ -34,7 +34,7 @@ import numpy as np
 from hev_gym.kernels.jit import jit
 
 if TYPE_CHECKING:
-    from hev_gym.driver import PedalController, SteeringController
+    from hev_gym.components.driver import PedalController, SteeringController
 
 PEDAL_STATE = ("throttle", "braking")
 """The pedal controller's memory, in index order: the throttle k of the ramp (14), and 1.0
@@ -121,7 +121,7 @@ def driver_tables(pedal: PedalController | None, steering: SteeringController | 
     """Return the :class:`DriverTables` of a pedal and a steering controller.
 
     Either may be None: its fields are then NaN (its kernels are not meant to be called);
-    each controller of ``hev_gym.driver`` keeps such a half table for its own calls.
+    each controller of ``hev_gym.components.driver`` keeps such a half table for its own calls.
     """
     nan = math.nan
     if pedal is None:
@@ -163,7 +163,7 @@ def driver_tables(pedal: PedalController | None, steering: SteeringController | 
 
 def join_driver_tables(pedal: DriverTables, steering: DriverTables) -> DriverTables:
     """Return the pedal half of ``pedal`` and the steering half of ``steering`` as one table
-    (each controller of ``hev_gym.driver`` holds a half table; a lap loop needs both)."""
+    (each controller of ``hev_gym.components.driver`` holds a half table; a lap loop needs both)."""
     n = len(_PEDAL_FIELDS)
     return DriverTables(*pedal[:n], *steering[n:])
 

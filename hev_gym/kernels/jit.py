@@ -23,8 +23,8 @@ from numba.core import caching
 __all__ = ["FixedTypes", "compiled", "jit", "parallel_jit", "prange"]
 
 _PACKAGE = Path(__file__).resolve().parent.parent
-KERNEL_SOURCES = (*sorted(p.relative_to(_PACKAGE).as_posix()
-                          for p in (_PACKAGE / "kernels").glob("*.py")), "objective.py")
+KERNEL_SOURCES = tuple(sorted(p.relative_to(_PACKAGE).as_posix()
+                             for p in (_PACKAGE / "kernels").glob("*.py")))
 """The package's files (relative to ``hev_gym/``) that define compiled kernels; a test keeps
 it complete."""
 

@@ -18,8 +18,8 @@ Braking: (25)–(29), regeneration first on the rear axle.
 
 Every function reads a :class:`PowertrainTables` (``hev_gym.kernels.tables``) and plain
 floats. :func:`solve` writes one step's flows into a float64 row whose fields are
-:data:`FLOW_FIELDS` (``F_*`` the column indices). ``hev_gym.powertrain.solve`` is the
-numpy front end over the same kernel (broadcast arrays in, :class:`~hev_gym.powertrain.Flows`
+:data:`FLOW_FIELDS` (``F_*`` the column indices). ``hev_gym.sim.powertrain.solve`` is the
+numpy front end over the same kernel (broadcast arrays in, :class:`~hev_gym.sim.powertrain.Flows`
 out); the envs call the kernels from their own compiled step loops.
 """
 
@@ -80,7 +80,7 @@ is 0/1, ``gear`` a whole number, ``throttle`` the engine throttle kt)."""
 ) = range(len(FLOW_FIELDS))
 N_FLOWS = len(FLOW_FIELDS)
 LOSS_COLUMNS = slice(F_LOSS_ICE, F_LOSS_BATTERY + 1)
-"""The loss columns, in the order of ``hev_gym.powertrain.LOSS_NAMES``."""
+"""The loss columns, in the order of ``hev_gym.sim.powertrain.LOSS_NAMES``."""
 
 SHIFT_DONE_S = 1e-12
 """A shift timer at or below this has run out."""
@@ -892,7 +892,7 @@ POWERTRAIN_STATE = (
     "energy_loss_dcdc_J",
     "energy_loss_battery_J",
 )
-"""One car's powertrain memory as a float64 row (``hev_gym.powertrain.PowertrainState``):
+"""One car's powertrain memory as a float64 row (``hev_gym.sim.powertrain.PowertrainState``):
 SOC, gear and shift, fuel, A-ECMS equivalence factors, and the audit's energies [J]."""
 (
     P_SOC, P_GEAR, P_TIME, P_FUEL_USED, P_LAST_THROTTLE, P_SHIFT_TIMER, P_TARGET_GEAR, P_S,
@@ -900,7 +900,7 @@ SOC, gear and shift, fuel, A-ECMS equivalence factors, and the audit's energies 
     P_E_REGEN, P_E_FRICTION_BRAKE, P_E_LOSS_ICE,
 ) = range(18)
 """Indices of :data:`POWERTRAIN_STATE`; the eight losses follow P_E_LOSS_ICE in the order
-of ``hev_gym.powertrain.LOSS_NAMES``."""
+of ``hev_gym.sim.powertrain.LOSS_NAMES``."""
 N_POWERTRAIN_STATE = len(POWERTRAIN_STATE)
 
 

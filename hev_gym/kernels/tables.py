@@ -6,7 +6,7 @@ every kernel): the component maps (engine torque, fuel and torque envelope over
 battery (64)-(67), the DC/DC and VSI (57)(69)(70), the gearbox (87)(88) and its shift
 schedule, the differential (93), the brakes (25)-(29) and A-ECMS (22)(24). Units are in
 the field names. :func:`powertrain_tables` caches one table per built
-:class:`~hev_gym.vehicle.Vehicle` object.
+:class:`~hev_gym.components.vehicle.Vehicle` object.
 """
 
 from __future__ import annotations
@@ -16,10 +16,10 @@ from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 
-from hev_gym.constants import GASOLINE_LHV_J_KG
+from hev_gym.core.constants import GASOLINE_LHV_J_KG
 
 if TYPE_CHECKING:
-    from hev_gym.vehicle import Vehicle
+    from hev_gym.components.vehicle import Vehicle
 
 CLUTCH_EFFICIENCY = 0.95
 """ηclutch of (7): each of the two clutches on the thermal path (§3.1)."""

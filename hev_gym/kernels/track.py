@@ -1,7 +1,7 @@
 """The track geometry, compiled: the centreline queries the driver reads (§4.1-§4.3).
 
 The one runtime copy of the track queries (the centreline, its arc-length table and the
-conventions are described in ``hev_gym.tracks``, which builds the table once per track
+conventions are described in ``hev_gym.sim.tracks``, which builds the table once per track
 and wraps these functions for numpy arrays). Every query reads a :class:`TrackTables`
 built once per track by :func:`track_tables`:
 
@@ -17,12 +17,12 @@ built once per track by :func:`track_tables`:
 - ``roadside_distance(tt, x_m, y_m, heading_rad, s_hint_m, max_m) -> m``: Lrs of (13),
   the distance along a straight ray until it leaves the road; ``march_ray`` is its march
   from an already projected start;
-- ``*_many``: the same queries over flat arrays (the numpy wrappers of ``hev_gym.tracks``).
+- ``*_many``: the same queries over flat arrays (the numpy wrappers of ``hev_gym.sim.tracks``).
 
 Conventions: s is the arc length from the start line [m]; headings are radians from +x,
 counter-clockwise, wrapped to [-π, π); curvature and lateral offsets are positive to the
 left. Nothing here imports scipy: the global projection without a hint (a k-d tree for
-the start row) stays in ``hev_gym.tracks``.
+the start row) stays in ``hev_gym.sim.tracks``.
 """
 
 from __future__ import annotations
@@ -94,7 +94,7 @@ class TrackTables(NamedTuple):
 
 
 def track_tables(track: Any) -> TrackTables:
-    """Return the :class:`TrackTables` of a ``hev_gym.tracks.Track`` (its centreline table).
+    """Return the :class:`TrackTables` of a ``hev_gym.sim.tracks.Track`` (its centreline table).
 
     Build it once per track (``Track.tables`` caches it). The arrays are fresh contiguous
     float64 copies, writeable, so a pickled or deep-copied table has the same numba type.

@@ -10,11 +10,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from agents.aecms import AECMSPolicy
-from agents.dp import DPPolicy, solve_dp
-from agents.ecms import ECMSPolicy
-from agents.rule_based import RuleBasedPolicy
-from hev_gym.cycles import load_cycle
+from hev_gym.agents.aecms import AECMSPolicy
+from hev_gym.agents.dp import DPPolicy, solve_dp
+from hev_gym.agents.ecms import ECMSPolicy
+from hev_gym.agents.rule_based import RuleBasedPolicy
+from hev_gym.sim.cycles import load_cycle
 from hev_gym.envs.cycle import HEVCycleEnv
 
 OPENING_S = 200.0

@@ -7,8 +7,8 @@ import itertools
 import numpy as np
 import pytest
 
-from agents.aecms import AECMSPolicy
-from agents.dp import (
+from hev_gym.agents.aecms import AECMSPolicy
+from hev_gym.agents.dp import (
     INFEASIBLE_COST_KG,
     TERMINAL_PENALTY_KG_PER_SOC,
     DPPolicy,
@@ -17,10 +17,10 @@ from agents.dp import (
     solve_dp,
     stage_transitions,
 )
-from agents.ecms import ECMSPolicy, tune_ecms
-from agents.rule_based import RuleBasedPolicy
+from hev_gym.agents.ecms import ECMSPolicy, tune_ecms
+from hev_gym.agents.rule_based import RuleBasedPolicy
 from hev_gym.envs.cycle import HEVCycleEnv
-from hev_gym.evaluate import run_episode
+from hev_gym.envs.evaluate import run_episode
 
 T_S = np.arange(0.0, 161.0)
 """A short urban-to-road cycle: launch, 50 km/h, 80 km/h, stop (160 s)."""
@@ -154,7 +154,7 @@ of 6401)."""
 
 def test_dp_beats_every_baseline_on_soc_corrected_fuel(short_dp):
     """Corrected at the DP's own marginal cost of charge λ (what `hev-gym compare` does)."""
-    from hev_gym.compare import marginal_fuel_kg_per_soc
+    from hev_gym.analysis.compare import marginal_fuel_kg_per_soc
 
     lam = marginal_fuel_kg_per_soc(short_dp)
     assert 5.0 < lam < 50.0  # kg per unit SOC: η = E_pack/(λ·LHV) between 0.08 and 0.8

@@ -7,10 +7,10 @@ import numpy as np
 import pytest
 
 import hev_gym  # noqa: F401
-from agents.aecms import AECMSPolicy
-from agents.ecms import ECMSPolicy, split_inputs, tune_ecms_for_task, tune_equivalence_factor
-from agents.rule_based import RuleBasedPolicy, best_bsfc_torque_line
-from hev_gym.evaluate import run_episode
+from hev_gym.agents.aecms import AECMSPolicy
+from hev_gym.agents.ecms import ECMSPolicy, split_inputs, tune_ecms_for_task, tune_equivalence_factor
+from hev_gym.agents.rule_based import RuleBasedPolicy, best_bsfc_torque_line
+from hev_gym.envs.evaluate import run_episode
 
 
 def make(**kw):

@@ -11,8 +11,8 @@ import numpy as np
 import pytest
 
 import hev_gym  # noqa: F401 - registers the env ids
-from agents.sb3 import NormalizedPolicy, load_model
-from hev_gym.evaluate import run_episode
+from hev_gym.agents.sb3 import NormalizedPolicy, load_model
+from hev_gym.envs.evaluate import run_episode
 
 PRETRAINED = Path(__file__).resolve().parents[2] / "agents" / "pretrained"
 SHIPPED = ("lap_split_ppo", "cycle_split_ppo")
@@ -59,7 +59,7 @@ def test_card_records_the_evaluation_against_aecms(name):
 
 
 def test_compare_gives_learned_rows_mean_and_std_over_seeds():
-    from hev_gym.compare import compare
+    from hev_gym.analysis.compare import compare
 
     zip_path = str(PRETRAINED / "cycle_split_ppo.zip")
     rows = compare("thesis_neutral", cycle=SHORT_CYCLE, policies=["aecms", zip_path])
@@ -77,7 +77,7 @@ def test_compare_gives_one_row_of_several_training_seeds(tmp_path):
     with their population std; the members' own values are kept."""
     import shutil
 
-    from hev_gym.compare import compare
+    from hev_gym.analysis.compare import compare
 
     a = PRETRAINED / "cycle_split_ppo.zip"
     b = tmp_path / "other_seed.zip"

@@ -10,9 +10,9 @@ import numpy as np
 import pytest
 
 import hev_gym  # noqa: F401 - registers the env ids
-from agents.aecms import AECMSPolicy
-from agents.sb3 import NormalizedPolicy, load_model
-from agents.training import (
+from hev_gym.agents.aecms import AECMSPolicy
+from hev_gym.agents.sb3 import NormalizedPolicy, load_model
+from hev_gym.agents.training import (
     BatchedVecEnv,
     TrainingError,
     main,
@@ -20,7 +20,7 @@ from agents.training import (
     train,
 )
 from hev_gym.envs.vector import HEVCycleVectorEnv
-from hev_gym.evaluate import evaluate_policy_seeds, run_episode
+from hev_gym.envs.evaluate import evaluate_policy_seeds, run_episode
 
 T_S = np.arange(0.0, 21.0)
 V_M_S = np.clip(np.minimum(T_S, 20.0 - T_S), 0.0, None) * 1.2
@@ -223,7 +223,7 @@ def test_staggered_adapter_spreads_the_cars_over_the_cycle():
 
 
 def test_soc_potential_shaping_leaves_the_undiscounted_return_unchanged():
-    from agents.training import SOCPotentialShaping, soc_potential_weight_g
+    from hev_gym.agents.training import SOCPotentialShaping, soc_potential_weight_g
 
     env = gym.make("HEVCycle-v0", **CYCLE_KW)
     names = env.unwrapped.obs_names
@@ -259,7 +259,7 @@ def test_an_action_scale_is_folded_into_the_saved_policy(tmp_path):
     card's evaluation is reproduced by plain loading), and the live folding is exact."""
     from stable_baselines3 import PPO
 
-    from agents.training import fold_action_scale
+    from hev_gym.agents.training import fold_action_scale
 
     card = train("HEVCycle-v0", "ppo", timesteps=64, n_envs=2, seed=0, out=tmp_path,
                  env_kwargs=CYCLE_KW, progress=False, name="scaled", hyperparameters=SMALL_HP["ppo"],

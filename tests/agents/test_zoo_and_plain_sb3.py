@@ -14,8 +14,8 @@ import pytest
 import yaml
 
 import hev_gym  # noqa: F401 - registers the env ids
-from agents.sb3 import load_model, vecnormalize_path
-from hev_gym.evaluate import run_episode
+from hev_gym.agents.sb3 import load_model, vecnormalize_path
+from hev_gym.envs.evaluate import run_episode
 
 ROOT = Path(__file__).resolve().parents[2]
 HYPERPARAMS = ROOT / "agents" / "hyperparams"
@@ -75,7 +75,7 @@ def test_the_documented_adapter_trains_sb3_on_the_batched_vector_env():
     from stable_baselines3 import PPO
     from stable_baselines3.common.vec_env import VecMonitor, VecNormalize
 
-    from agents.training import BatchedVecEnv
+    from hev_gym.agents.training import BatchedVecEnv
 
     v = gym.make_vec("HEVCycle-v0", num_envs=32, vectorization_mode="vector_entry_point",
                      autoreset_mode="SameStep", cycle="UDDS")

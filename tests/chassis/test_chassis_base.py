@@ -1,4 +1,4 @@
-"""Interface, options, setup, steering geometry and factory of hev_gym.chassis.base."""
+"""Interface, options, setup, steering geometry and factory of hev_gym.sim.chassis.base."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from hev_gym.chassis import (
+from hev_gym.sim.chassis import (
     CHASSIS_KINDS,
     ChassisOptions,
     ChassisSetup,
@@ -16,8 +16,8 @@ from hev_gym.chassis import (
     driveline_inertia_from_90,
     make_chassis,
 )
-from hev_gym.constants import GRAVITY_M_S2
-from hev_gym.vehicle import REFERENCE_CHASSIS_MASS_KG
+from hev_gym.core.constants import GRAVITY_M_S2
+from hev_gym.components.vehicle import REFERENCE_CHASSIS_MASS_KG
 
 # --------------------------------------------------------------------------- command
 

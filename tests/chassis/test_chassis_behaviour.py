@@ -12,8 +12,8 @@ import math
 import numpy as np
 import pytest
 
-from hev_gym.chassis import WheelCommand, make_chassis
-from hev_gym.constants import GRAVITY_M_S2
+from hev_gym.sim.chassis import WheelCommand, make_chassis
+from hev_gym.core.constants import GRAVITY_M_S2
 
 KINDS = ("point", "mujoco")
 TOL = {"point": 0.005, "mujoco": 0.01}

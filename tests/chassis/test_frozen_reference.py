@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from hev_gym.chassis import WheelCommand, make_chassis
+from hev_gym.sim.chassis import WheelCommand, make_chassis
 
 PHASES = [  # (seconds, rear-left torque N·m (rear right 0.9x), brakes FL FR RL RR N·m, rack m)
     (1.0, 1200.0, (0, 0, 0, 0), 0.0),

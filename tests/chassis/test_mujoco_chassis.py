@@ -9,9 +9,9 @@ import mujoco
 import numpy as np
 import pytest
 
-from hev_gym.chassis import ChassisOptions, ChassisSetup, WheelCommand, make_chassis
-from hev_gym.chassis.mujoco_chassis import MujocoChassis
-from hev_gym.constants import GRAVITY_M_S2
+from hev_gym.sim.chassis import ChassisOptions, ChassisSetup, WheelCommand, make_chassis
+from hev_gym.sim.chassis.mujoco_chassis import MujocoChassis
+from hev_gym.core.constants import GRAVITY_M_S2
 from hev_gym.kernels import chassis as kc
 
 
@@ -176,7 +176,7 @@ def test_steering_servos_track_ackermann(mj):
     mj.reset(speed_m_s=12.0)
     for _ in range(30):
         s = mj.step(WheelCommand([0, 0, 150, 150], np.zeros(4), 0.02), 0.1)
-    from hev_gym.chassis import ackermann_angles_rad
+    from hev_gym.sim.chassis import ackermann_angles_rad
 
     st = mj.setup
     target = ackermann_angles_rad(0.02, st.steering_ratio_rad_per_m, st.wheelbase_m, st.track_front_m)

@@ -12,9 +12,9 @@ import numpy as np
 SCRIPT = """
 import json
 import numpy as np
-from hev_gym.chassis import WheelCommand, make_chassis
-from hev_gym.chassis.longitudinal import LongitudinalChassisDesign
-from hev_gym.vehicle import load_vehicle
+from hev_gym.sim.chassis import WheelCommand, make_chassis
+from hev_gym.sim.chassis.longitudinal import LongitudinalChassisDesign
+from hev_gym.components.vehicle import load_vehicle
 
 vehicle = load_vehicle("thesis_neutral").build()
 out = {}

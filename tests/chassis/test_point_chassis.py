@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from hev_gym.chassis import WheelCommand, make_chassis
-from hev_gym.constants import GRAVITY_M_S2
+from hev_gym.sim.chassis import WheelCommand, make_chassis
+from hev_gym.core.constants import GRAVITY_M_S2
 from hev_gym.kernels import chassis as kc
 
 

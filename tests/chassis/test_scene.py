@@ -1,4 +1,4 @@
-"""The rendering scene of a lap (hev_gym.chassis.scene): the track's road as meshes, the
+"""The rendering scene of a lap (hev_gym.sim.chassis.scene): the track's road as meshes, the
 car's wheels, the cameras — and a physics model that the scene leaves untouched."""
 
 from __future__ import annotations
@@ -7,11 +7,11 @@ import mujoco
 import numpy as np
 import pytest
 
-from hev_gym.chassis import make_chassis
-from hev_gym.chassis.model import build_mjcf
-from hev_gym.chassis.scene import CAMERAS, _slab, scene_mjcf
+from hev_gym.sim.chassis import make_chassis
+from hev_gym.sim.chassis.model import build_mjcf
+from hev_gym.sim.chassis.scene import CAMERAS, _slab, scene_mjcf
 from hev_gym.envs.render import CAMERAS as ENV_CAMERAS
-from hev_gym.tracks import load_track
+from hev_gym.sim.tracks import load_track
 
 
 @pytest.fixture(scope="module")

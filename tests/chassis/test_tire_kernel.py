@@ -19,7 +19,7 @@ FROZEN = [
     #  (Fx, Fy, Mz, ∂Fx/∂κ) with the pure-slip cap and Mz (MuJoCo chassis),
     #  (Fx, Fy, Mz, ∂Fx/∂κ) without either (point chassis)), factors from the 5 N table.
     # Computed by the plain-float tyre of the step loops before the kernel replaced it
-    # (hev_gym/chassis/fast_tire.py: ScalarTire.forces on LoadTable.lookup, commit
+    # (hev_gym/sim/chassis/fast_tire.py: ScalarTire.forces on LoadTable.lookup, commit
     # e949714); the kernel must reproduce them to float round-off.
     (1.0, 0.05, 0.0, 4000.0,
      (3823.6815961286006, 0.0, -0.0, 23943.165224384567),

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from hev_gym.components.aero import AeroDesign
-from hev_gym.constants import AIR_DENSITY_KG_M3
+from hev_gym.core.constants import AIR_DENSITY_KG_M3
 
 D = AeroDesign()
 AE = D.build()

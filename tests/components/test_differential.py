@@ -224,7 +224,7 @@ def test_split_tables_follow_the_mode():
 
 def test_driveline_tables_of_a_vehicle_join_brakes_and_differential():
     from hev_gym.kernels.driveline import DrivelineTables, driveline_tables
-    from hev_gym.vehicle import load_vehicle
+    from hev_gym.components.vehicle import load_vehicle
 
     vehicle = load_vehicle("thesis_neutral").build()
     t = driveline_tables(vehicle)

@@ -16,7 +16,7 @@ from hev_gym.components.etm import (
     copper_resistivity_ohm_m,
     magnet_flux_density_T,
 )
-from hev_gym.constants import AMBIENT_C, RPM_TO_RAD_S
+from hev_gym.core.constants import AMBIENT_C, RPM_TO_RAD_S
 
 
 @pytest.fixture(scope="module")

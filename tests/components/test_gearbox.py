@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from hev_gym.components.gearbox import GearboxDesign, ShiftState
-from hev_gym.constants import RPM_TO_RAD_S
+from hev_gym.core.constants import RPM_TO_RAD_S
 
 GB = GearboxDesign().build()
 RATIOS = np.array(GearboxDesign().ratios)

@@ -10,7 +10,7 @@ import pytest
 
 from hev_gym.components import ice
 from hev_gym.components.ice import T8_ENGINE, EngineDesign
-from hev_gym.constants import GASOLINE_LHV_J_KG, RPM_TO_RAD_S
+from hev_gym.core.constants import GASOLINE_LHV_J_KG, RPM_TO_RAD_S
 
 
 @pytest.fixture(scope="module")

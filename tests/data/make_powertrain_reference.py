@@ -1,7 +1,7 @@
 """Write ``powertrain_reference.npz``: frozen powertrain steps of the bundled vehicles.
 
 The file pins the powertrain step, A-ECMS and the shift schedule to the values of the
-vectorised numpy implementation of ``hev_gym.powertrain`` (``solve``, ``aecms_split`` and
+vectorised numpy implementation of ``hev_gym.sim.powertrain`` (``solve``, ``aecms_split`` and
 ``Gearbox.select_gear`` as of hev-gym commit dec32df, before the runtime moved to the
 compiled kernel), on random states of each bundled vehicle: ``tests/test_kernel_reference.py``
 checks the kernel against it. Run it again only to re-pin after a deliberate physics change,
@@ -16,8 +16,8 @@ from pathlib import Path
 
 import numpy as np
 
-from hev_gym.powertrain import LOSS_NAMES, aecms_split, solve
-from hev_gym.vehicle import load_vehicle
+from hev_gym.sim.powertrain import LOSS_NAMES, aecms_split, solve
+from hev_gym.components.vehicle import load_vehicle
 
 VEHICLES = ("thesis_neutral", "thesis_sport", "thesis_example")
 N_STATES = 300

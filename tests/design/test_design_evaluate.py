@@ -14,8 +14,8 @@ from hev_gym.design.evaluate import (
     evaluate_candidate,
     unbuildable_objective,
 )
-from hev_gym.objective import failure_objective
-from hev_gym.vehicle import VehicleDesign
+from hev_gym.kernels.objective import failure_objective
+from hev_gym.components.vehicle import VehicleDesign
 
 BORE_BLOCKED = {"etm.outer_stator_radius_m": 0.12, "etm.inner_rotor_radius_m": 0.09}
 """Rir + ePM + eag = 0.09 + 0.03 + 0.002 ≥ Ros = 0.12: the ETM geometry check fails."""
@@ -45,13 +45,13 @@ def test_a_build_that_raises_is_a_scored_failure(monkeypatch):
 
 
 def test_a_rollout_error_is_a_scored_failure(monkeypatch):
-    import hev_gym.evaluate
+    import hev_gym.envs.evaluate
 
     def blows_up(env, policy, seed=0):
         env.reset(seed=seed)
         raise FloatingPointError("overflow in the tyre model")
 
-    monkeypatch.setattr(hev_gym.evaluate, "run_episode", blows_up)
+    monkeypatch.setattr(hev_gym.envs.evaluate, "run_episode", blows_up)
     r = evaluate_candidate("thesis_neutral", {}, alpha=1.0)
     assert r["failure"] == SIMULATION_ERROR and "FloatingPointError" in r["error"]
     assert math.isfinite(r["FO"]) and r["completed"] is False
@@ -74,9 +74,9 @@ def test_evaluate_candidate_is_a_picklable_function():
 
 
 def test_unbuildable_penalty_uses_the_envs_limits():
-    from hev_gym.constants import GASOLINE_LHV_J_KG
+    from hev_gym.core.constants import GASOLINE_LHV_J_KG
     from hev_gym.design.evaluate import LAP_TIME_LIMIT_S, make_lap_env
-    from hev_gym.vehicle import load_vehicle
+    from hev_gym.components.vehicle import load_vehicle
 
     env = make_lap_env(load_vehicle("thesis_neutral"), 1.0, "point", "reference").unwrapped
     assert env.max_time_s == LAP_TIME_LIMIT_S
@@ -87,7 +87,7 @@ def test_unbuildable_penalty_uses_the_envs_limits():
 
 
 def test_a_finished_lap_scores_fo_120():
-    from hev_gym.objective import FO_SCALE_S_PER_SQRT_J
+    from hev_gym.kernels.objective import FO_SCALE_S_PER_SQRT_J
 
     r = evaluate_candidate("thesis_neutral", {"gearbox.min_shift_rpm": 2000.0}, alpha=10.0, policy="rule")
     assert r["completed"] and r["failure"] is None and r["error"] is None

@@ -22,7 +22,7 @@ from hev_gym.design.optimize import (
     optimize,
 )
 from hev_gym.design.space import DesignSpace
-from hev_gym.vehicle import load_vehicle
+from hev_gym.components.vehicle import load_vehicle
 
 PARAMS = ["gearbox.min_shift_rpm", "etm.wire_section_mm2"]
 """A two-parameter space that changes the gear schedule and the motor (maps are rebuilt)."""
@@ -77,7 +77,7 @@ def test_best_fo_is_kept_or_improved(pool_run):
 
 
 def test_best_toml_is_the_best_design(pool_run, capsys):
-    from hev_gym.cli import main
+    from hev_gym.apps.cli import main
 
     path = pool_run.out / "best.toml"
     design = load_vehicle(str(path))

@@ -125,7 +125,7 @@ def test_workers_that_keep_dying_are_a_clear_error_and_write_nothing(tmp_path, m
 
 def test_sigint_then_resume_gives_the_same_history(reference, tmp_path):
     out = tmp_path / "run"
-    argv = [sys.executable, "-m", "hev_gym.cli", "optimize", "--alpha", "1", "--params", ",".join(PARAMS),
+    argv = [sys.executable, "-m", "hev_gym.apps.cli", "optimize", "--alpha", "1", "--params", ",".join(PARAMS),
             "--popsize", "3", "--generations", str(GENERATIONS), "--seed", "0", "--workers", "2",
             "--out", str(out), "--quiet"]
     env = {**os.environ, "MPLBACKEND": "Agg"}

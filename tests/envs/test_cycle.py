@@ -12,14 +12,14 @@ import pytest
 from gymnasium.utils.env_checker import check_env as gym_check_env
 
 import hev_gym  # noqa: F401 - registers the env ids
-from agents.aecms import AECMSPolicy
-from hev_gym import cycles
-from hev_gym.chassis.longitudinal import LongitudinalChassisDesign
-from hev_gym.constants import GRAVITY_M_S2
-from hev_gym.cycle_driver import CycleFollowerDesign
-from hev_gym.cycles import MissingCycleDependencyError
+from hev_gym.agents.aecms import AECMSPolicy
+from hev_gym.sim import cycles
+from hev_gym.sim.chassis.longitudinal import LongitudinalChassisDesign
+from hev_gym.core.constants import GRAVITY_M_S2
+from hev_gym.sim.cycle_driver import CycleFollowerDesign
+from hev_gym.sim.cycles import MissingCycleDependencyError
 from hev_gym.envs.cycle import BASE_OBS_NAMES, HEVCycleEnv, cycle_result_row
-from hev_gym.vehicle import load_vehicle
+from hev_gym.components.vehicle import load_vehicle
 
 T_60 = np.arange(0.0, 61.0)
 V_60 = np.interp(T_60, [0, 5, 20, 35, 45, 55, 60], [0, 0, 15, 15, 8, 0, 0])
@@ -349,7 +349,7 @@ def test_soc_corrected_return_without_tracking_is_minus_the_soc_corrected_fuel()
     paid: the return is the SOC-corrected fuel of compare's formula, in grams (the battery's
     SOC moves with its electrochemical energy, so the two agree to rounding)."""
     from hev_gym.envs.cycle import SOC_CORRECTION_EFFICIENCY
-    from hev_gym.objective import soc_corrected_fuel_kg
+    from hev_gym.kernels.objective import soc_corrected_fuel_kg
 
     env = make(objective="soc_corrected", control="split")
     obs, _ = env.reset(seed=0)

@@ -13,10 +13,10 @@ from gymnasium.utils.env_checker import check_env as gym_check_env
 
 import hev_gym  # noqa: F401 - registers the env ids
 import hev_gym.envs.lap as lap_module
-from agents.aecms import AECMSPolicy
-from hev_gym.evaluate import run_episode
-from hev_gym.objective import FO_SCALE_S_PER_SQRT_J
-from hev_gym.vehicle import BUNDLED_VEHICLES
+from hev_gym.agents.aecms import AECMSPolicy
+from hev_gym.envs.evaluate import run_episode
+from hev_gym.kernels.objective import FO_SCALE_S_PER_SQRT_J
+from hev_gym.components.vehicle import BUNDLED_VEHICLES
 
 
 def make(**kw):
@@ -219,7 +219,7 @@ def test_failure_fuel_empty():
 
 
 def test_failed_lap_is_worse_than_any_finisher_and_grows_as_distance_shrinks():
-    from hev_gym.objective import failure_objective
+    from hev_gym.kernels.objective import failure_objective
 
     worst_finisher = 240.0 + FO_SCALE_S_PER_SQRT_J * math.sqrt(1e9)
     a = failure_objective(800.0, 900.0, 240.0, 1.0, 1e9)

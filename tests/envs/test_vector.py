@@ -11,7 +11,7 @@ from gymnasium.vector import AutoresetMode
 
 import hev_gym  # noqa: F401 - registers the env ids
 import hev_gym.envs.cycle as cycle_module
-from agents.aecms import AECMSPolicy
+from hev_gym.agents.aecms import AECMSPolicy
 from hev_gym.envs.vector import HEVCycleVectorEnv
 
 T_60 = np.arange(0.0, 61.0)

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import pytest
 
-from hev_gym.cli import main
+from hev_gym.apps.cli import main
 
 LAP_POLICIES = ("aecms", "const:1")
 COMPARE_POLICIES = ("rule", "const:0")

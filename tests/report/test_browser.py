@@ -9,7 +9,7 @@ import struct
 
 import pytest
 
-from hev_gym.browser import BrowserMissing, Page, find_chromium
+from hev_gym.apps.browser import BrowserMissing, Page, find_chromium
 
 
 def _png_size(data: bytes) -> tuple[int, int]:

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import pytest
 
-from hev_gym.vehicle import load_vehicle
+from hev_gym.components.vehicle import load_vehicle
 
 THESIS = {
     # name: (ice, battery, fuel, differential, gearbox, etm) [kg]

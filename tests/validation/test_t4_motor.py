@@ -19,7 +19,7 @@ import pytest
 
 from hev_gym.components.etm import MotorDesign
 from hev_gym.components.power_electronics import PowerElectronicsDesign
-from hev_gym.constants import RPM_TO_RAD_S
+from hev_gym.core.constants import RPM_TO_RAD_S
 
 
 @pytest.fixture(scope="module")

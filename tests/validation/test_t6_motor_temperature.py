@@ -24,7 +24,7 @@ from hev_gym.components.etm import (
     network_temperatures_C,
     winding_to_stator_resistance_K_W,
 )
-from hev_gym.constants import AMBIENT_C, RPM_TO_RAD_S
+from hev_gym.core.constants import AMBIENT_C, RPM_TO_RAD_S
 from hev_gym.envs.lap import WINDING_LIMIT_C
 
 T6_RPM = np.array([2550.0, 4950.0, 7500.0])

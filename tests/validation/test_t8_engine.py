@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 from hev_gym.components.ice import T8_ENGINE, EngineDesign
-from hev_gym.constants import RPM_TO_RAD_S
+from hev_gym.core.constants import RPM_TO_RAD_S
 
 REL = 0.10
 RPM_TOL = 500.0
@@ -117,7 +117,7 @@ def test_max_power_fig51(summary, engine):
 
 def test_info_lists_the_full_load_curve(engine):
     """``hev-gym info --json``'s ``ice.full_load`` is the map's full-load curve, P = C·ω."""
-    from hev_gym.vehicle import load_vehicle  # the T8 engine's vehicle; the CLI prints its info()
+    from hev_gym.components.vehicle import load_vehicle  # the T8 engine's vehicle; the CLI prints its info()
 
     curve = load_vehicle("thesis_example").build().info()["ice"]["full_load"]
     assert [p["rpm"] for p in curve] == pytest.approx(list(engine.maps.speed_rad_s / RPM_TO_RAD_S))

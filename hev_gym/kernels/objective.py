@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import math
 
-from hev_gym.constants import GASOLINE_DENSITY_KG_L, GASOLINE_LHV_J_KG
+from hev_gym.core.constants import GASOLINE_DENSITY_KG_L, GASOLINE_LHV_J_KG
 from hev_gym.kernels.jit import jit
 
 FO_SCALE_S_PER_SQRT_J = 1.8e-2

@@ -28,7 +28,7 @@ from typing import Any
 
 import numpy as np
 
-from hev_gym.constants import RAD_S_TO_RPM
+from hev_gym.core.constants import RAD_S_TO_RPM
 
 RUN_SUFFIXES = (".lap.json", ".cycle.json", ".compare.json")
 """The file endings of the run records that :func:`build_report` reads (and history.json)."""

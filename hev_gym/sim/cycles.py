@@ -45,7 +45,7 @@ from typing import Any, TypeAlias, Union
 import numpy as np
 from numpy.typing import ArrayLike
 
-from hev_gym.checks import nearest_name, require_int, require_range
+from hev_gym.core.checks import nearest_name, require_int, require_range
 
 __all__ = [
     "CYCLE_NAMES",

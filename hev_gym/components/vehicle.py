@@ -19,7 +19,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from hev_gym.checks import require_range, unknown_name_error
+from hev_gym.core.checks import require_range, unknown_name_error
 from hev_gym.components.aero import AeroDesign
 from hev_gym.components.battery import BatteryDesign
 from hev_gym.components.brakes import BrakeDesign
@@ -30,9 +30,9 @@ from hev_gym.components.gearbox import GearboxDesign
 from hev_gym.components.ice import EngineDesign
 from hev_gym.components.power_electronics import PowerElectronicsDesign
 from hev_gym.components.tire import TireDesign
-from hev_gym.constants import RPM_TO_RAD_S
-from hev_gym.driver import DriverDesign
-from hev_gym.psd import PsdDesign
+from hev_gym.core.constants import RPM_TO_RAD_S
+from hev_gym.components.driver import DriverDesign
+from hev_gym.components.psd import PsdDesign
 
 REFERENCE_CHASSIS_MASS_KG = 1200.0
 """mref of (17): the chassis mass for which the reference suspension stiffnesses hold."""

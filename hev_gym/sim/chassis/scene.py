@@ -1,7 +1,7 @@
 """The rendering scene of a lap: the track in MuJoCo, the car with its wheels, two cameras.
 
 The scene is a second MuJoCo model, built only when frames are drawn: the physics model of
-:mod:`hev_gym.chassis.model` with :class:`~hev_gym.chassis.model.SceneParts` in place of its
+:mod:`hev_gym.sim.chassis.model` with :class:`~hev_gym.sim.chassis.model.SceneParts` in place of its
 plain floor and box. It has the same bodies and joints in the same order, so the physics
 state (``qpos``) places the car, its suspension, its steered knuckles and its spinning
 wheels exactly; the physics model is never touched, so a lap's results do not depend on
@@ -30,11 +30,11 @@ from typing import TYPE_CHECKING, Any
 import mujoco
 import numpy as np
 
-from hev_gym.chassis.model import SceneParts, build_mjcf
+from hev_gym.sim.chassis.model import SceneParts, build_mjcf
 
 if TYPE_CHECKING:
-    from hev_gym.chassis.mujoco_chassis import MujocoChassis
-    from hev_gym.tracks import Track
+    from hev_gym.sim.chassis.mujoco_chassis import MujocoChassis
+    from hev_gym.sim.tracks import Track
 
 CAMERAS = ("chase", "top")
 """The scene's camera names (``render_camera`` of HEVLap-v0)."""

@@ -12,7 +12,7 @@ from typing import Any, Protocol
 
 import numpy as np
 
-from hev_gym.objective import fuel_L_per_100km, soc_corrected_fuel_kg
+from hev_gym.kernels.objective import fuel_L_per_100km, soc_corrected_fuel_kg
 
 TRACE_KEYS = (
     "t_s", "distance_m", "speed_kmh", "accel_m_s2", "gear", "soc", "fuel_g", "x_m", "y_m",
@@ -117,7 +117,7 @@ def evaluate_policy_seeds(
 
     ``make_env()`` builds a fresh env for each run; ``policy`` is one policy, or a list of
     policies (e.g. one per *training* seed: SB3 models loaded with
-    :func:`agents.sb3.load_model`), each run on every seed of ``seeds``. Numeric entries are
+    :func:`hev_gym.agents.sb3.load_model`), each run on every seed of ``seeds``. Numeric entries are
     averaged over all runs; ``*_std`` (population std, ddof = 0) is given for
     :data:`SEED_STD_KEYS` present in the rows (``lap_time_s`` only when every lap
     finished). ``completed`` is True only when every run completed; ``failure`` lists the

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike
 
-from hev_gym.checks import require_int, require_range
+from hev_gym.core.checks import require_int, require_range
 from hev_gym.kernels import powertrain as pk
 from hev_gym.kernels.driveline import broadcast_flat
 

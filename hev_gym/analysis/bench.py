@@ -28,7 +28,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-BENCH_DIR = Path(__file__).resolve().parents[1] / "benchmarks"
+BENCH_DIR = Path(__file__).resolve().parents[2] / "benchmarks"
 
 GOALS = {
     "lap_mujoco_realtime_factor": ">= 200",
@@ -168,7 +168,7 @@ def run_bench(
                 "cycle_vs_fastsim_ratio": wall / fsim if fsim and wall else None}
 
     def dp() -> dict[str, Any]:
-        from agents.dp import solve_dp
+        from hev_gym.agents.dp import solve_dp
 
         t0 = time.perf_counter()
         r = solve_dp({"vehicle": vehicle, "cycle": "WLTC"}, soc_points=401, split_points=41,

@@ -16,7 +16,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from numpy.typing import ArrayLike  # noqa: E402
 
-from hev_gym.constants import RAD_S_TO_RPM  # noqa: E402
+from hev_gym.core.constants import RAD_S_TO_RPM  # noqa: E402
 
 if TYPE_CHECKING:
     import gymnasium as gym
@@ -115,7 +115,7 @@ def _save(fig, path: str | Path) -> Path:
 def lap_figures(env: gym.Env, trace: dict, out: str | Path, prefix: str = "lap") -> list[Path]:
     """Write the per-run figures of SPEC §8 for a finished HEVLap-v0 episode; return paths.
 
-    ``trace`` is the per-step trace of :func:`hev_gym.evaluate.run_episode`.
+    ``trace`` is the per-step trace of :func:`hev_gym.envs.evaluate.run_episode`.
     """
     out = Path(out)
     u = env.unwrapped

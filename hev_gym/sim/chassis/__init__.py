@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from hev_gym.chassis.base import (
+from hev_gym.sim.chassis.base import (
     CHASSIS_KINDS,
     WHEEL_ORDER,
     Chassis,
@@ -22,7 +22,7 @@ from hev_gym.chassis.base import (
     driveline_inertia_from_90,
     make_chassis,
 )
-from hev_gym.chassis.point import PointChassis
+from hev_gym.sim.chassis.point import PointChassis
 
 __all__ = [
     "CHASSIS_KINDS",
@@ -42,7 +42,7 @@ __all__ = [
 
 def __getattr__(name: str) -> Any:
     if name == "MujocoChassis":
-        from hev_gym.chassis.mujoco_chassis import MujocoChassis
+        from hev_gym.sim.chassis.mujoco_chassis import MujocoChassis
 
         return MujocoChassis
-    raise AttributeError(f"module 'hev_gym.chassis' has no attribute {name!r}")
+    raise AttributeError(f"module 'hev_gym.sim.chassis' has no attribute {name!r}")

@@ -53,7 +53,7 @@ import math
 
 import numpy as np
 
-from hev_gym.chassis.base import (
+from hev_gym.sim.chassis.base import (
     Chassis,
     ChassisOptions,
     ChassisSetup,
@@ -61,7 +61,7 @@ from hev_gym.chassis.base import (
     WheelCommand,
     wheel_arrays,
 )
-from hev_gym.constants import GRAVITY_M_S2
+from hev_gym.core.constants import GRAVITY_M_S2
 from hev_gym.kernels import chassis as kernel
 from hev_gym.kernels.chassis import (
     P_DRIVE,

@@ -25,8 +25,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from hev_gym.chassis.base import WHEEL_ORDER, ChassisOptions, ChassisSetup
-from hev_gym.constants import GRAVITY_M_S2
+from hev_gym.sim.chassis.base import WHEEL_ORDER, ChassisOptions, ChassisSetup
+from hev_gym.core.constants import GRAVITY_M_S2
 
 CORNER_NAMES = ("FL", "FR", "RL", "RR")
 """Suffixes of the corner bodies and joints, in ``WHEEL_ORDER``."""
@@ -115,7 +115,7 @@ def _f(v: float) -> str:
 class SceneParts:
     """Visual-only MJCF fragments that replace the plain floor and car of the physics model.
 
-    The rendering model (``hev_gym.chassis.scene``) is the physics model with these parts:
+    The rendering model (``hev_gym.sim.chassis.scene``) is the physics model with these parts:
     the same bodies, joints, inertials and actuators in the same order, so that a physics
     state (``qpos``) places it exactly; every geom here is visual only (contype =
     conaffinity = 0, the inertials are explicit). The physics model itself never carries

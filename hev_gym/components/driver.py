@@ -13,7 +13,7 @@ from typing import Any
 
 import numpy as np
 
-from hev_gym.checks import require_range
+from hev_gym.core.checks import require_range
 from hev_gym.kernels import driver as kernel
 from hev_gym.kernels.jit import FixedTypes
 

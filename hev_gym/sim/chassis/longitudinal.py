@@ -45,12 +45,12 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import ArrayLike
 
-from hev_gym.checks import require_range
-from hev_gym.constants import GRAVITY_M_S2
+from hev_gym.core.checks import require_range
+from hev_gym.core.constants import GRAVITY_M_S2
 from hev_gym.kernels import chassis as kernel
 
 if TYPE_CHECKING:
-    from hev_gym.vehicle import Vehicle
+    from hev_gym.components.vehicle import Vehicle
 
 # --------------------------------------------------------------------------- design
 
@@ -103,7 +103,7 @@ class LongitudinalChassisDesign:
 
     @classmethod
     def from_vehicle(cls, vehicle: Vehicle) -> LongitudinalChassisDesign:
-        """Return the design of a built :class:`hev_gym.vehicle.Vehicle`'s 1-D chassis."""
+        """Return the design of a built :class:`hev_gym.components.vehicle.Vehicle`'s 1-D chassis."""
         d = vehicle.design
         aero = vehicle.aero
         return cls(

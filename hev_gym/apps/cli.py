@@ -15,8 +15,8 @@ if TYPE_CHECKING:
     import gymnasium as gym
     import numpy as np
 
-    from hev_gym.evaluate import Policy
-    from hev_gym.vehicle import Vehicle
+    from hev_gym.envs.evaluate import Policy
+    from hev_gym.components.vehicle import Vehicle
 
 
 class UserError(Exception):
@@ -50,7 +50,7 @@ def _parse_value(v: str) -> Any:
 
 
 def _vehicle(name: str, sets: list[str] | None = None):
-    from hev_gym.vehicle import load_vehicle
+    from hev_gym.components.vehicle import load_vehicle
 
     return load_vehicle(name, **_parse_set(sets))
 
@@ -71,7 +71,7 @@ def cmd_info(args: argparse.Namespace) -> int:
 
 def write_vehicle_plots(vehicle: Vehicle, out: Path) -> list[Path]:
     """Write the BSFC map, the ETM efficiency map and the mass split of a vehicle."""
-    from hev_gym import plots
+    from hev_gym.analysis import plots
 
     n = vehicle.name
     return [
@@ -101,7 +101,7 @@ LAP_POLICIES = ("aecms", "ecms", "rule", "dp", "const:U")
 def make_policy(name: str, env: Any) -> Policy:
     """Return the policy object for a ``--policy`` value: a baseline name, ``const:U`` or an
     SB3 model path."""
-    from agents.constant import ConstantSplitPolicy, parse_constant
+    from hev_gym.agents.constant import ConstantSplitPolicy, parse_constant
 
     try:
         u = parse_constant(name)
@@ -110,25 +110,25 @@ def make_policy(name: str, env: Any) -> Policy:
     if u is not None:
         return ConstantSplitPolicy(env, u)
     if name == "dp" and not hasattr(env.unwrapped, "batch"):
-        from agents.dp import DPPolicy, solve_lap_dp
+        from hev_gym.agents.dp import DPPolicy, solve_lap_dp
 
         return DPPolicy(env, solve_lap_dp(env))
     if name == "aecms":
-        from agents.aecms import AECMSPolicy
+        from hev_gym.agents.aecms import AECMSPolicy
 
         return AECMSPolicy(env)
     if name == "ecms":
-        from agents.ecms import ECMSPolicy
+        from hev_gym.agents.ecms import ECMSPolicy
 
         return ECMSPolicy(env)
     if name == "rule":
-        from agents.rule_based import RuleBasedPolicy
+        from hev_gym.agents.rule_based import RuleBasedPolicy
 
         return RuleBasedPolicy(env)
     if name.endswith(".zip") or Path(name).exists():
         if not Path(name).exists():
             raise UserError(f"--policy {name!r}: file not found")
-        from agents.sb3 import load_model
+        from hev_gym.agents.sb3 import load_model
 
         return load_model(name, env)
     raise UserError(
@@ -144,8 +144,8 @@ def run_lap(vehicle: str, track: str, policy: str, chassis: str, alpha: float, s
     import gymnasium as gym
 
     import hev_gym  # noqa: F401 - registers the env ids
-    from hev_gym import plots as figures
-    from hev_gym.evaluate import run_episode
+    from hev_gym.analysis import plots as figures
+    from hev_gym.envs.evaluate import run_episode
 
     design = _vehicle(vehicle, sets)
     env = gym.make("HEVLap-v0", vehicle=design, track=track, chassis=chassis, alpha=alpha,
@@ -154,7 +154,7 @@ def run_lap(vehicle: str, track: str, policy: str, chassis: str, alpha: float, s
     row, trace = run_episode(env, pol, seed=0)
     row["policy"] = policy
     if plots:
-        from hev_gym.report import build_report, write_run_record
+        from hev_gym.analysis.report import build_report, write_run_record
 
         prefix = f"{design.name}_{env.unwrapped.track.name}"
         figures.lap_figures(env, trace, Path(plots), prefix=prefix)
@@ -183,15 +183,15 @@ def cmd_cycle(args: argparse.Namespace) -> int:
     import gymnasium as gym
 
     import hev_gym  # noqa: F401 - registers the env ids
-    from hev_gym import plots as figures
-    from hev_gym.evaluate import run_episode
+    from hev_gym.analysis import plots as figures
+    from hev_gym.envs.evaluate import run_episode
 
     if args.policy not in CYCLE_POLICIES and not args.policy.endswith(".zip"):
         raise UserError(f"--policy {args.policy!r} is not available for cycles; allowed: {', '.join(CYCLE_POLICIES)} or a saved SB3 model (.zip)")
     design = _vehicle(args.vehicle, args.set)
     env = gym.make("HEVCycle-v0", vehicle=design, cycle=args.cycle, control="split")
     if args.policy == "dp":
-        from agents.dp import DPPolicy, solve_dp
+        from hev_gym.agents.dp import DPPolicy, solve_dp
 
         pol = DPPolicy(env, solve_dp(env))
     else:
@@ -199,7 +199,7 @@ def cmd_cycle(args: argparse.Namespace) -> int:
     row, trace = run_episode(env, pol, seed=0)
     row["policy"] = args.policy
     if args.plots:
-        from hev_gym.report import build_report, write_run_record
+        from hev_gym.analysis.report import build_report, write_run_record
 
         prefix = f"{design.name}_{row['cycle']}"
         figures.cycle_figures(env, trace, Path(args.plots), prefix=prefix)
@@ -283,12 +283,12 @@ def build_parser() -> argparse.ArgumentParser:
     cyc.add_argument("--plots", metavar="DIR",
                      help="write the speed/SOC trace and operating-point maps, the run's record (*.cycle.json) and report.html here")
     cyc.set_defaults(func=cmd_cycle)
-    from hev_gym.bench import add_bench_parser
-    from hev_gym.compare import add_compare_parser
+    from hev_gym.analysis.bench import add_bench_parser
+    from hev_gym.analysis.compare import add_compare_parser
     from hev_gym.design.cli import add_optimize_parser
-    from hev_gym.perf_cli import add_perf_parser
-    from hev_gym.report import add_report_parser
-    from hev_gym.video import add_video_parser
+    from hev_gym.apps.perf_cli import add_perf_parser
+    from hev_gym.analysis.report import add_report_parser
+    from hev_gym.apps.video import add_video_parser
 
     add_perf_parser(sub)
     add_optimize_parser(sub)

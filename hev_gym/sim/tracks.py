@@ -45,7 +45,7 @@ from numpy.typing import ArrayLike
 from scipy.interpolate import CubicSpline
 from scipy.spatial import cKDTree
 
-from hev_gym.checks import require_int, require_range
+from hev_gym.core.checks import require_int, require_range
 from hev_gym.kernels import track as kt
 from hev_gym.kernels.jit import FixedTypes
 from hev_gym.kernels.track import STRAIGHT_RADIUS_M, TrackTables
@@ -594,7 +594,7 @@ def _dumps_track(data: dict[str, Any]) -> str:
 
 def bundled_tracks() -> list[str]:
     """Return the names of the tracks shipped in the ``tracks`` package, sorted."""
-    return sorted(p.name[:-5] for p in resources.files("tracks").iterdir() if p.name.endswith(".json"))
+    return sorted(p.name[:-5] for p in resources.files("hev_gym.tracks").iterdir() if p.name.endswith(".json"))
 
 
 def load_track(name_or_path: str | Path | Track) -> Track:
@@ -629,7 +629,7 @@ def load_track(name_or_path: str | Path | Track) -> Track:
 @functools.lru_cache(maxsize=16)
 def _load_bundled(name: str) -> Track:
     """Return a bundled track (tracks are immutable, so one object serves every caller)."""
-    resource = resources.files("tracks") / f"{name}.json"
+    resource = resources.files("hev_gym.tracks") / f"{name}.json"
     return _parse_track_text(resource.read_text(encoding="utf-8"), f"bundled track {name!r}", name)
 
 
@@ -776,7 +776,7 @@ def make_track(seed: int, length_m: float = 2000.0, *, width_m: float = DEFAULT_
 def _make_track_cached(seed: int, length_m: float, width_m: float) -> Track:
     """Return the procedural track for validated arguments (tracks are immutable, so cached)."""
     rng = np.random.default_rng(seed)
-    source = (f"procedural: hev_gym.tracks.make_track(seed={seed}, length_m={length_m:g}, "
+    source = (f"procedural: hev_gym.sim.tracks.make_track(seed={seed}, length_m={length_m:g}, "
               f"width_m={width_m:g}), a loop designed here with straights and arcs")
     name = f"random:{seed}" if length_m == 2000.0 else f"random:{seed}:{length_m:g}"
     for _ in range(_MAX_ATTEMPTS):

@@ -51,7 +51,7 @@ import time
 import mujoco
 import numpy as np
 
-from hev_gym.chassis.base import (
+from hev_gym.sim.chassis.base import (
     Chassis,
     ChassisOptions,
     ChassisSetup,
@@ -59,7 +59,7 @@ from hev_gym.chassis.base import (
     WheelCommand,
     wheel_arrays,
 )
-from hev_gym.chassis.model import CORNER_NAMES, build_mjcf, model_layout
+from hev_gym.sim.chassis.model import CORNER_NAMES, build_mjcf, model_layout
 from hev_gym.kernels import chassis as kernel
 from hev_gym.kernels.chassis import (
     M_AX,

@@ -6,7 +6,7 @@ Each row is the ``lap --json`` / ``cycle --json`` row of SPEC §6 for one policy
   percent (None when dp is not compared);
 * ``soc_correction_efficiency`` and ``soc_correction_source``: how the SOC-corrected fuel
   was computed. Without dp, at the default equivalent efficiency of
-  :func:`hev_gym.objective.soc_corrected_fuel_kg` (0.30). With dp, at the vehicle's own
+  :func:`hev_gym.kernels.objective.soc_corrected_fuel_kg` (0.30). With dp, at the vehicle's own
   marginal cost of charge on this speed profile: λ = ∂(least fuel)/∂SOC_end from DP's
   optimum at SOC_init ± 0.002 (SAE J1711's regression of fuel against the net energy
   change, taken on the optimum), η = E_pack/(λ·LHV). A fixed 0.30 credits a depleting
@@ -22,7 +22,7 @@ Each row is the ``lap --json`` / ``cycle --json`` row of SPEC §6 for one policy
 ECMS runs with its equivalence factor tuned for charge sustaining (|ΔSOC| < 0.01) unless
 ``ecms_s`` is given; on HEVLap-v0's endurance task it is tuned to end just above the SOC
 floor, where the task's optimum ends. On a track (HEVLap-v0), the dp row is DP's optimum
-of the task's own cost on the driver's speed trace (:func:`agents.dp.solve_lap_dp`: the
+of the task's own cost on the driver's speed trace (:func:`hev_gym.agents.dp.solve_lap_dp`: the
 driver, not the split, sets the speed), replayed closed-loop in the lap env, so every row
 is measured on the same model; ``const:U`` rows split U on every step. Every row carries
 the env's undiscounted ``return``; a track's rows are ranked by it (best first).
@@ -41,7 +41,7 @@ from typing import Any
 
 import numpy as np
 
-from hev_gym.objective import fuel_L_per_100km, soc_corrected_fuel_kg
+from hev_gym.kernels.objective import fuel_L_per_100km, soc_corrected_fuel_kg
 
 BASELINES = ("aecms", "ecms", "rule", "dp")
 """Policy names :func:`compare` knows besides ``const:U`` (anything else must be a saved SB3
@@ -91,17 +91,17 @@ def compare(
         objective: the env's objective (None: its default; HEVLap-v0: the endurance stint,
             HEVCycle-v0: charge_sustaining).
         ecms_s: fixed ECMS equivalence factor; None: tuned for charge sustaining.
-        dp_options: extra keyword arguments of :func:`agents.dp.solve_dp`.
+        dp_options: extra keyword arguments of :func:`hev_gym.agents.dp.solve_dp`.
         traces: if given, filled with each policy's per-step trace arrays (for plots).
         progress: report on stderr a line as each policy starts and one as it finishes,
-            and the DP's own progress (``agents.dp.DPProgress``; unless ``dp_options``
+            and the DP's own progress (``hev_gym.agents.dp.DPProgress``; unless ``dp_options``
             sets ``progress``).
 
     Raises:
         ValueError: one-line message on a bad combination or an unknown policy.
     """
-    from agents.constant import ConstantSplitPolicy, parse_constant
-    from hev_gym.evaluate import run_episode
+    from hev_gym.agents.constant import ConstantSplitPolicy, parse_constant
+    from hev_gym.envs.evaluate import run_episode
 
     if (cycle is None) == (track is None):
         raise ValueError("compare needs exactly one of a cycle (--cycle) or a track (--track)")
@@ -144,11 +144,11 @@ def compare(
         if parse_constant(name) is not None:
             policy = ConstantSplitPolicy(env, parse_constant(name))
         elif name == "aecms":
-            from agents.aecms import AECMSPolicy
+            from hev_gym.agents.aecms import AECMSPolicy
 
             policy = AECMSPolicy(env)
         elif name == "ecms":
-            from agents.ecms import ECMSPolicy, task_soc_change, tune_ecms_for_task
+            from hev_gym.agents.ecms import ECMSPolicy, task_soc_change, tune_ecms_for_task
 
             s = ecms_s
             if s is None:
@@ -161,11 +161,11 @@ def compare(
                         f"(ΔSOC {dsoc:+.4f})", stacklevel=2)
             policy = ECMSPolicy(env, s)
         elif name == "rule":
-            from agents.rule_based import RuleBasedPolicy
+            from hev_gym.agents.rule_based import RuleBasedPolicy
 
             policy = RuleBasedPolicy(env)
         elif name == "dp":
-            from agents.dp import DPPolicy, solve_dp, solve_lap_dp
+            from hev_gym.agents.dp import DPPolicy, solve_dp, solve_lap_dp
 
             if track is None:
                 dp_result = solve_dp(env, **dp_options)
@@ -174,7 +174,7 @@ def compare(
                 dp_result = solve_lap_dp(env, **lap_options)
             policy = DPPolicy(env, dp_result)
         elif len(learned_members(name)) > 1:  # one model per training seed: a mean row
-            from agents.sb3 import load_model
+            from hev_gym.agents.sb3 import load_model
 
             members = []
             for j, part in enumerate(learned_members(name)):
@@ -191,8 +191,8 @@ def compare(
                 f"seeds, mean fuel {row['fuel_g']:.1f} g)")
             continue
         else:
-            from agents.sb3 import load_model
-            from hev_gym.evaluate import evaluate_policy_seeds
+            from hev_gym.agents.sb3 import load_model
+            from hev_gym.envs.evaluate import evaluate_policy_seeds
 
             policy = load_model(name, env)
             say(f"{tag}: evaluating over seeds 0, 1, 2 ...")
@@ -213,7 +213,7 @@ def compare(
         eta, source = 1.0 / CHARGE_SUSTAINING_S, "task"
     sustaining = dp_result is not None and abs(dp_result.soc_final - dp_result.soc_init) < 1e-3
     if sustaining and track is None:
-        from hev_gym.constants import GASOLINE_LHV_J_KG
+        from hev_gym.core.constants import GASOLINE_LHV_J_KG
 
         try:
             lam = marginal_fuel_kg_per_soc(dp_result)
@@ -294,7 +294,7 @@ def _mean_row(members: list[dict[str, Any]]) -> dict[str, Any]:
 def marginal_fuel_kg_per_soc(result: Any) -> float:
     """Return λ = ∂(least fuel)/∂SOC_end [kg per unit SOC] of a DP optimum.
 
-    Central difference of :meth:`agents.dp.DPResult.fuel_at` at SOC_init ±
+    Central difference of :meth:`hev_gym.agents.dp.DPResult.fuel_at` at SOC_init ±
     :data:`MARGINAL_SOC_STEP`; where the profile cannot end charge-sustaining (a flat-out
     lap: the engine has no torque left to charge with), at the highest final SOC the DP
     reaches, one-sided, and with a step a quarter as long if the profile reaches too little.
@@ -328,7 +328,7 @@ def compare_figures(
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from hev_gym.plots import _save, engine_bsfc_map, motor_efficiency_map
+    from hev_gym.analysis.plots import _save, engine_bsfc_map, motor_efficiency_map
 
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
@@ -443,7 +443,7 @@ def cmd_compare(args: argparse.Namespace) -> int:
         env = _make_env(args.vehicle, args.cycle, args.track, getattr(args, "chassis", "mujoco"),
                         getattr(args, "objective", None))
         shown = {r["policy"]: traces[r["policy"]] for r in rows if r["policy"] in traces}
-        from hev_gym.report import build_report, write_compare_record
+        from hev_gym.analysis.report import build_report, write_compare_record
 
         prefix = str(args.cycle or args.track)
         paths = compare_figures(shown, env, args.plots, prefix=Path(prefix).stem)

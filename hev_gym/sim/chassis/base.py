@@ -29,8 +29,8 @@ from typing import Any
 
 import numpy as np
 
-from hev_gym.checks import require_range, unknown_name_error
-from hev_gym.constants import GRAVITY_M_S2
+from hev_gym.core.checks import require_range, unknown_name_error
+from hev_gym.core.constants import GRAVITY_M_S2
 from hev_gym.kernels.chassis import ackermann_angles_rad as _ackermann
 
 WHEEL_ORDER = ("front_left", "front_right", "rear_left", "rear_right")
@@ -537,9 +537,9 @@ def make_chassis(kind: str, vehicle: Any, options: ChassisOptions | None = None,
     options = options or ChassisOptions()
     setup = ChassisSetup.from_vehicle(vehicle, options)
     if kind == "mujoco":
-        from hev_gym.chassis.mujoco_chassis import MujocoChassis  # mujoco only when asked
+        from hev_gym.sim.chassis.mujoco_chassis import MujocoChassis  # mujoco only when asked
 
         return MujocoChassis(setup, options)
-    from hev_gym.chassis.point import PointChassis
+    from hev_gym.sim.chassis.point import PointChassis
 
     return PointChassis(setup, options)

@@ -66,7 +66,7 @@ def record_lap(
     from tqdm import tqdm
 
     import hev_gym  # noqa: F401 - registers the env ids
-    from hev_gym.cli import _vehicle, make_policy
+    from hev_gym.apps.cli import _vehicle, make_policy
 
     if camera not in CAMERAS:
         raise ValueError(f"--camera {camera!r} is not a camera; allowed: {', '.join(CAMERAS)}")

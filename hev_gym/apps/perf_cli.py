@@ -1,7 +1,7 @@
 """``hev-gym perf VEHICLE [--json]`` (SPEC §6): the pure-performance tests of Part II §2.
 
-Wired into :mod:`hev_gym.cli` by :func:`add_perf_parser`. ``--json`` prints exactly the
-eight keys of :func:`hev_gym.performance.run_performance` (a value that is not finite,
+Wired into :mod:`hev_gym.apps.cli` by :func:`add_perf_parser`. ``--json`` prints exactly the
+eight keys of :func:`hev_gym.analysis.performance.run_performance` (a value that is not finite,
 e.g. a car that never reaches 120 km/h, is printed as ``null``); the table adds what sets
 vmax and the gradeability, the time and distance to vmax, and for the thesis vehicles the
 thesis's numbers (T17/T21/T25) with the gap. Bad input raises ``ValueError``, which the
@@ -15,7 +15,7 @@ import json
 import math
 from typing import Any
 
-from hev_gym.performance import GEAR_MODES, PerformanceResult, thesis_results
+from hev_gym.analysis.performance import GEAR_MODES, PerformanceResult, thesis_results
 
 THESIS_TABLES = {"thesis_eco": "T17", "thesis_neutral": "T21", "thesis_sport": "T25"}
 """Thesis table of each bundled thesis vehicle's pure performances (Part III)."""
@@ -52,8 +52,8 @@ def add_perf_parser(subparsers: Any) -> argparse.ArgumentParser:
 
 def cmd_perf(args: argparse.Namespace) -> int:
     """Run the performance tests on ``args.vehicle`` and print the table or JSON; return 0."""
-    from hev_gym.cli import _vehicle  # the shared --set parsing; imported late (cli imports us)
-    from hev_gym.performance import run_performance_detailed
+    from hev_gym.apps.cli import _vehicle  # the shared --set parsing; imported late (cli imports us)
+    from hev_gym.analysis.performance import run_performance_detailed
 
     design = _vehicle(args.vehicle, getattr(args, "set", None))
     result = run_performance_detailed(design, gears=getattr(args, "gears", "schedule"))

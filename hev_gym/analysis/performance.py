@@ -78,12 +78,12 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import ArrayLike
 
-from hev_gym.checks import require_range
-from hev_gym.constants import GRAVITY_M_S2
+from hev_gym.core.checks import require_range
+from hev_gym.core.constants import GRAVITY_M_S2
 from hev_gym.kernels import powertrain as pk
 from hev_gym.kernels.tables import powertrain_tables
-from hev_gym.powertrain import FlowRow, Powertrain, path_limits
-from hev_gym.vehicle import Vehicle, VehicleDesign, load_vehicle
+from hev_gym.sim.powertrain import FlowRow, Powertrain, path_limits
+from hev_gym.components.vehicle import Vehicle, VehicleDesign, load_vehicle
 
 KMH = 1.0 / 3.6
 """One km/h in m/s."""
@@ -502,7 +502,7 @@ def accelerate(
     rule) holds there with the pedal floored, SOC = ``soc`` (default ``battery.soc_init``),
     and ends at ``stop_kmh``, at ``max_time_s`` or when the car stops gaining speed
     (acceleration < 1e-3 m/s² for 5 s). The powertrain's energy audit is booked in the
-    returned :class:`~hev_gym.powertrain.Powertrain`.
+    returned :class:`~hev_gym.sim.powertrain.Powertrain`.
     """
     require_range("start_kmh", start_kmh, 0.0, 400.0, unit="km/h")
     require_range("stop_kmh", stop_kmh, start_kmh, None, low_open=True, unit="km/h")
