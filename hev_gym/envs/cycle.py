@@ -602,6 +602,9 @@ class HEVCycleEnv(gym.Env):
     """
 
     metadata = {"render_modes": list(RENDER_MODES), "render_fps": 1}
+    env_id = "HEVCycle-v0"
+    soc_floor = -1.0
+    """No SOC floor on a cycle (the charge-sustaining terminal term prices the SOC)."""
 
     def __init__(
         self,
@@ -743,6 +746,11 @@ class HEVCycleEnv(gym.Env):
         """
         k = None if throttle_pedal is None else np.array([float(throttle_pedal)])
         return float(self.batch.aecms_split(k)[0])
+
+    @property
+    def kwargs(self) -> dict[str, Any]:
+        """Return a copy of the constructor's keyword arguments (to build the same env)."""
+        return dict(self._init_kwargs)
 
     def driver_pedal(self) -> float:
         """Return the follower's pedal (> 0 throttle, < 0 brake) for the coming env step."""

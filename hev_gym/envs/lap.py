@@ -331,6 +331,7 @@ class HEVLapEnv(gym.Env):
     """
 
     metadata = {"render_modes": ["rgb_array", "human"], "render_fps": 10}
+    env_id = "HEVLap-v0"
 
     def __init__(
         self,
@@ -503,6 +504,8 @@ class HEVLapEnv(gym.Env):
         kl.geometry(self.track.tables, self._driver_tables, self._lap_tables, self._lap,
                     self._readout)
         self._has_reset = True
+        self._steps = 0
+        self._driver_pedal: tuple[int, float] | None = None
         return self._obs(), self._info({})
 
     def step(self, action: ArrayLike) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
@@ -562,6 +565,7 @@ class HEVLapEnv(gym.Env):
                     terms["failure"] = -1000.0 * (1.0 - self.distance_m / self.total_distance_m)
             self.fo = lap_objective(t1, e1, self.alpha)
         reward = float(sum(terms.values()))
+        self._steps += 1
         self.done = terminated or truncated
         info = self._info(terms)
         if self.done:
@@ -661,6 +665,53 @@ class HEVLapEnv(gym.Env):
             "turn_radius_m": float(lap[kl.L_TURN_RADIUS]),
             "roadside_m": float(lap[kl.L_ROADSIDE]),
         }
+
+    # -- the public inputs of a controller ------------------------------------------------
+    @property
+    def dt(self) -> float:
+        """Return the length of an env step [s] (``decision_dt``)."""
+        return self.decision_dt
+
+    @property
+    def kwargs(self) -> dict[str, Any]:
+        """Return a copy of the constructor's keyword arguments (to build the same env)."""
+        return dict(self._init_kwargs)
+
+    def split_inputs(self) -> dict[str, Any]:
+        """Return what a power-split controller reads for the coming env step.
+
+        The keyword arguments of :func:`hev_gym.sim.powertrain.aecms_split` (less ``s``):
+        the engaged gear, the driven (rear) wheels' mean speed, the driver's last throttle,
+        the SOC and the decision step's length — what a supervisory controller reads from
+        the CAN bus.
+        """
+        rear = self.state.wheel_speed_rad_s[2:]
+        return {
+            "gear": self.powertrain.state.gear,
+            "wheel_speed_rad_s": float(max(0.5 * (rear[0] + rear[1]), 0.0)),
+            "throttle_pedal": float(self._lap[kl.L_THROTTLE]),
+            "soc": float(self.powertrain.state.soc),
+            "dt_s": float(self.decision_dt),
+        }
+
+    def driver_pedal(self) -> float:
+        """Return the thesis driver's signed pedal for the coming env step (> 0 throttle k,
+        < 0 brake kb; (14)-(16) at the road ahead).
+
+        The driver's throttle ramp (14) advances once per env step: the first call of a
+        step computes it, later calls in the same step return the same value.
+        """
+        if not self._has_reset:
+            raise ResetNeeded(STEP_BEFORE_RESET)
+        memo = self._driver_pedal
+        if memo is not None and memo[0] == self._steps:
+            return memo[1]
+        lap = self._lap
+        k, kb = self.pedal.pedals(max(self.state.vx_m_s, 0.0), float(lap[kl.L_ROADSIDE]),
+                                  float(lap[kl.L_TURN_RADIUS]), self.decision_dt)
+        pedal = k if kb <= 0 else -kb
+        self._driver_pedal = (self._steps, pedal)
+        return pedal
 
     def aecms_split(self, throttle_pedal: float | None = None) -> float:
         """Return the thesis A-ECMS split u* (22)-(24) for the coming decision step.

@@ -56,6 +56,9 @@ class HEVCycleVectorEnv(VectorEnv):
     returns a list of one frame per sub-env.
     """
 
+    env_id = "HEVCycle-v0"
+    soc_floor = -1.0
+    """No SOC floor on a cycle (as :class:`~hev_gym.envs.cycle.HEVCycleEnv`)."""
     metadata = {"autoreset_mode": AutoresetMode.NEXT_STEP, "render_modes": ["rgb_array"],
                 "render_fps": 1}
 
@@ -269,6 +272,11 @@ class HEVCycleVectorEnv(VectorEnv):
     def aecms_split(self, throttle_pedal: np.ndarray | None = None) -> np.ndarray:
         """Return the A-ECMS split u* (22) of every sub-env for the coming step, (N,)."""
         return self.batch.aecms_split(throttle_pedal)
+
+    @property
+    def kwargs(self) -> dict[str, Any]:
+        """Return a copy of the constructor's keyword arguments (to build the same env)."""
+        return dict(self._init_kwargs)
 
     def driver_pedal(self) -> np.ndarray:
         """Return the follower's pedal of every sub-env for the coming step, (N,)."""
