@@ -262,6 +262,11 @@ class Battery:
     ``current_A > 0`` is discharge.
     """
 
+    soc_model_eps = _SOC_MODEL_EPS
+    """The SOC clip of the combined model (64) (module ``_SOC_MODEL_EPS``)."""
+    window_margin = _WINDOW_MARGIN
+    """The relative margin of the SOC-window current limits (module ``_WINDOW_MARGIN``)."""
+
     def __init__(self, design: BatteryDesign) -> None:
         self.design = design
         self.cell = design.cell

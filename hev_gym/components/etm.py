@@ -1088,6 +1088,9 @@ class Motor:
         mass_kg: metm [kg] (58).
     """
 
+    vsi_efficiency = VSI_EFFICIENCY
+    """ηVSI [-] (57) of the inverter in front of the machine."""
+
     def __init__(
         self,
         design: MotorDesign,

@@ -121,9 +121,6 @@ def _array(x) -> np.ndarray:
 
 def build_powertrain_tables(vehicle: Vehicle) -> PowertrainTables:
     """Return the :class:`PowertrainTables` of a built vehicle (about 1 ms)."""
-    from hev_gym.components.battery import _SOC_MODEL_EPS, _WINDOW_MARGIN
-    from hev_gym.components.etm import VSI_EFFICIENCY
-
     d = vehicle.design
     i_diff = float(d.differential.ratio)
     eta_diff = float(d.differential.efficiency)
@@ -164,9 +161,9 @@ def build_powertrain_tables(vehicle: Vehicle) -> PowertrainTables:
         brake_rear_axle_per_Pa=float(4.0 * br.pad_friction * br.rear_disc_radius_m * br.pad_area_m2),
         boost_efficiency=float(pe.boost_efficiency),
         buck_efficiency=float(pe.buck_efficiency),
-        vsi_efficiency=float(VSI_EFFICIENCY),
-        vsi_motoring_loss=float(1.0 / VSI_EFFICIENCY - 1.0),
-        vsi_generating_loss=float(1.0 - VSI_EFFICIENCY),
+        vsi_efficiency=float(vehicle.motor.vsi_efficiency),
+        vsi_motoring_loss=float(1.0 / vehicle.motor.vsi_efficiency - 1.0),
+        vsi_generating_loss=float(1.0 - vehicle.motor.vsi_efficiency),
         engine_throttle=_array(em["throttle"]),
         engine_speed_rad_s=_array(em["speed_rad_s"]),
         engine_torque_Nm=_array(em["torque_Nm"]),
@@ -199,8 +196,8 @@ def build_powertrain_tables(vehicle: Vehicle) -> PowertrainTables:
         battery_eta_charge=float(d.battery.charge_efficiency),
         battery_eta_discharge=float(d.battery.discharge_efficiency),
         battery_inv_eta_discharge=float(1.0 / d.battery.discharge_efficiency),
-        battery_window_shrink=float(1.0 - _WINDOW_MARGIN),
-        battery_soc_model_eps=float(_SOC_MODEL_EPS),
+        battery_window_shrink=float(1.0 - bat.window_margin),
+        battery_soc_model_eps=float(bat.soc_model_eps),
         split_grid=_array(psd.split_grid()),
         psd_kp=float(psd.kp),
         psd_soc_ref=float(psd.soc_ref),
