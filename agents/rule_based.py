@@ -6,16 +6,16 @@ from __future__ import annotations
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
-
 from hev_gym.agents.ecms import split_inputs
+
 from hev_gym.kernels.tables import powertrain_tables
 from hev_gym.sim.powertrain import path_limits
 
 if TYPE_CHECKING:
-    from hev_gym.components.ice import Engine
+    from hev_gym.components.ice import ICE
 
 
-def best_bsfc_torque_line(engine: Engine) -> tuple[np.ndarray, np.ndarray]:
+def best_bsfc_torque_line(engine: ICE) -> tuple[np.ndarray, np.ndarray]:
     """Return (speed_rad_s, torque_Nm): the engine torque of minimum BSFC at each map speed."""
     m = engine.maps
     bsfc = np.where(np.isfinite(m.bsfc_g_kWh) & (m.torque_Nm > 0), m.bsfc_g_kWh, np.inf)
@@ -59,7 +59,7 @@ class RuleBasedPolicy:
         if self.env.control not in ("split", "full"):
             raise ValueError(f"RuleBasedPolicy needs a split action; env control={self.env.control!r}")
         self.soc_low, self.soc_high, self.ev_power_W = soc_low, soc_high, ev_power_W
-        self._line_w, self._line_t = best_bsfc_torque_line(self.env.vehicle.engine)
+        self._line_w, self._line_t = best_bsfc_torque_line(self.env.vehicle.ice)
 
     def split(self, gear: int, wheel_speed_rad_s: float, throttle_pedal: float, soc: float, dt_s: float) -> float:
         """Return the rule's split u for one state."""

@@ -19,8 +19,8 @@ import time
 
 import numpy as np
 
-from hev_gym.sim.chassis import WheelCommand, make_chassis
 from hev_gym.components.vehicle import load_vehicle
+from hev_gym.sim.chassis import WheelCommand, make_chassis
 
 LAP_S = 60.0
 

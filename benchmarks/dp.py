@@ -18,6 +18,7 @@ import sys
 import time
 
 from hev_gym.agents.dp import DPPolicy, record_exogenous, solve_dp
+
 from hev_gym.analysis.bench import peak_rss_MiB
 from hev_gym.envs.cycle import HEVCycleEnv
 from hev_gym.envs.evaluate import run_episode

@@ -15,9 +15,9 @@ import json
 import sys
 
 import gymnasium as gym
+from hev_gym.agents.aecms import AECMSPolicy
 
 import hev_gym  # noqa: F401
-from hev_gym.agents.aecms import AECMSPolicy
 from hev_gym.envs.evaluate import run_episode
 
 

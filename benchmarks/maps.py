@@ -11,8 +11,8 @@ import statistics
 import sys
 import time
 
-from hev_gym.components.etm import MotorDesign
-from hev_gym.components.ice import EngineDesign
+from hev_gym.components.etm import ETMDesign
+from hev_gym.components.ice import ICEDesign
 from hev_gym.core.constants import RPM_TO_RAD_S
 
 
@@ -20,8 +20,8 @@ def measure(repeats: int = 5) -> dict[str, float]:
     """Return median wall times [s] of the engine build, the motor build and their sum."""
     ice_t, etm_t = [], []
     for i in range(repeats):
-        e = EngineDesign(displacement_cc=1500.0 + 37.0 * i)
-        m = MotorDesign(outer_stator_radius_m=0.16 + 0.001 * i)
+        e = ICEDesign(displacement_cc=1500.0 + 37.0 * i)
+        m = ETMDesign(outer_stator_radius_m=0.16 + 0.001 * i)
         t0 = time.perf_counter()
         e.build()
         t1 = time.perf_counter()

@@ -12,7 +12,7 @@ state, on the same states:
   states at zero throttle as on a lap), from Python;
 - the gear schedule (``schedule_gear``) and the motor temperature read
   (``motor_temperatures_C``) beside the numpy component methods they replaced at run
-  time (``Gearbox.select_gear``, ``Motor.temperatures_C``), which must agree.
+  time (``Gearbox.select_gear``, ``ETM.temperatures_C``), which must agree.
 
 Not SPEC §10 keys. Run: ``.venv/bin/python benchmarks/powertrain.py [--json]
 [--vehicle NAME] [--states N]``.
@@ -26,11 +26,11 @@ import time
 
 import numpy as np
 
+from hev_gym.components.vehicle import load_vehicle
 from hev_gym.kernels import powertrain as pk
 from hev_gym.kernels.jit import compiled
 from hev_gym.kernels.tables import powertrain_tables
 from hev_gym.sim.powertrain import solve
-from hev_gym.components.vehicle import load_vehicle
 
 
 def states(vehicle, n: int, seed: int = 0) -> list[tuple]:
@@ -113,7 +113,7 @@ def measure(vehicle_name: str = "thesis_neutral", n_states: int = 2000) -> dict[
     schedule = compiled(pk.schedule_gear, tb, 1, 1.0, 0.5, 0.0)
     gear_mismatches = sum(int(gb.select_gear(*a)) != schedule(tb, *a) for a in gears)
 
-    motor = vehicle.motor
+    motor = vehicle.etm
     rng = np.random.default_rng(1)
     temps = list(zip(rng.uniform(-1, 1, n_states) * motor.max_torque_Nm,
                      rng.uniform(0, motor.max_speed_rad_s, n_states), strict=True))

@@ -30,9 +30,9 @@ import time
 
 import gymnasium as gym
 import numpy as np
+from hev_gym.agents.aecms import AECMSPolicy
 
 import hev_gym  # noqa: F401 - registers the env ids
-from hev_gym.agents.aecms import AECMSPolicy
 
 
 def vector_steps_per_s(num_envs: int, steps: int, inner_dt: float, policy: bool) -> float:

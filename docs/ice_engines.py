@@ -3,7 +3,7 @@
     python docs/ice_engines.py            # writes docs/results/ice_engines.json, prints a table
 
 docs/deviations/ice.md quotes this script's output. For each engine it gives the full-load
-peaks on the model's map nodes (`Engine.summary()`), the curve at the thesis's own speeds
+peaks on the model's map nodes (`ICE.summary()`), the curve at the thesis's own speeds
 and the shape number Pmax/Cmax [kW/(N·m)]: Pmax/Cmax = ωP·C(ωP)/Cmax is the speed of the
 power peak weighted by how far the torque has fallen there. It does not depend on either
 speed grid, and hardly on the bore, because the whole curve moves with it.
@@ -32,7 +32,7 @@ from hev_gym.core.constants import RPM_TO_RAD_S  # noqa: E402
 OUT = ROOT / "docs" / "results" / "ice_engines.json"
 
 ENGINES = {
-    # name: (EngineDesign overrides, thesis Pmax [kW] @ rpm, Cmax [N·m] @ rpm)
+    # name: (ICEDesign overrides, thesis Pmax [kW] @ rpm, Cmax [N·m] @ rpm)
     "T8": (dict(cylinders=4), (99.92, 4400.0), (261.1, 2600.0)),
     "T15": (dict(displacement_cc=500.0), (22.44, 5158.0), (52.16, 2842.0)),
     "T19": (dict(displacement_cc=1598.0, ignition_deg=-11.0), (71.91, 5158.0), (167.5, 2842.0)),
@@ -49,7 +49,7 @@ VARIANTS = {
 
 
 def _evaluate(overrides: dict, combustion_time_s: float) -> dict[str, float]:
-    design = ice.EngineDesign(**overrides, combustion_time_s=combustion_time_s)
+    design = ice.ICEDesign(**overrides, combustion_time_s=combustion_time_s)
     engine = design.build()
     s = engine.summary()
     at = {rpm: float(engine.max_torque_Nm(rpm * RPM_TO_RAD_S)) for rpm in (2600.0, 2842.0, 4400.0, 5000.0, 5158.0)}

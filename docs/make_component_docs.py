@@ -84,7 +84,7 @@ PAGES = [
         title="Engine (ICE)",
         thesis="§11 and App. B; equations (71)-(84), (161)-(197); tables T8-T10, T28, T29",
         modules=["hev_gym.components.ice"],
-        designs=[("hev_gym.components.ice:EngineDesign", "ice", "TOML table `[ice]`")],
+        designs=[("hev_gym.components.ice:ICEDesign", "ice", "TOML table `[ice]`")],
         example='''
 from hev_gym.components.ice import T8_ENGINE
 from hev_gym.core.constants import RPM_TO_RAD_S
@@ -104,12 +104,12 @@ print({k: f"{float(v) / 1e3:.1f} kW" for k, v in flows.items()})
         title="Electric traction motor (ETM)",
         thesis="§8 and App. A; equations (34)-(58), (129)-(160); tables T3-T6",
         modules=["hev_gym.components.etm"],
-        designs=[("hev_gym.components.etm:MotorDesign", "etm", "TOML table `[etm]`")],
+        designs=[("hev_gym.components.etm:ETMDesign", "etm", "TOML table `[etm]`")],
         example='''
-from hev_gym.components.etm import MotorDesign
+from hev_gym.components.etm import ETMDesign
 from hev_gym.core.constants import RPM_TO_RAD_S
 
-motor = MotorDesign().build(bus_voltage_V=600.0)   # the T4 motor; maps built once, cached
+motor = ETMDesign().build(bus_voltage_V=600.0)   # the T4 motor; maps built once, cached
 w, t = 3000 * RPM_TO_RAD_S, 200.0
 print(f"{float(motor.max_torque_Nm_at(w)):.0f} N·m available at 3000 rpm")
 print(f"bus {float(motor.bus_power_W(t, w)) / 1e3:.2f} kW = shaft {t * w / 1e3:.2f} + losses "
@@ -214,11 +214,11 @@ print(f"power the vectoring unit supplies: {float(diff.transfer_power_W(left, ri
         title="Brakes, regeneration and ESP",
         thesis="§7; equations (25)-(33)",
         modules=["hev_gym.components.brakes"],
-        designs=[("hev_gym.components.brakes:BrakeDesign", "brakes", "TOML table `[brakes]`")],
+        designs=[("hev_gym.components.brakes:BrakesDesign", "brakes", "TOML table `[brakes]`")],
         example='''
-from hev_gym.components.brakes import BrakeDesign, StabilityProgram
+from hev_gym.components.brakes import BrakesDesign, StabilityProgram
 
-brakes = BrakeDesign().build()
+brakes = BrakesDesign().build()
 front, rear_axle = brakes.torques_Nm(0.5)       # pedal kb = 0.5, (25)-(28)
 regen, rear_disc = brakes.blend_regen(rear_axle, 400.0)  # the ETM takes up to 400 N·m first (29)
 print(f"front {float(front):.0f} N·m per wheel; rear axle {float(rear_axle):.0f} = "
@@ -871,10 +871,10 @@ def etm_figures() -> list[Figure]:
     """Return the T4 motor's figures: efficiency map, torque/power envelope with T4 values."""
     import numpy as np
 
-    from hev_gym.components.etm import MotorDesign
+    from hev_gym.components.etm import ETMDesign
     from hev_gym.core.constants import RPM_TO_RAD_S
 
-    motor = MotorDesign().build(max_shaft_speed_rad_s=7500 * RPM_TO_RAD_S, bus_voltage_V=600.0)
+    motor = ETMDesign().build(max_shaft_speed_rad_s=7500 * RPM_TO_RAD_S, bus_voltage_V=600.0)
     s = motor.summary()
     w = np.linspace(0.0, motor.max_speed_rad_s, 301)
     w[0] = 1e-3
@@ -922,9 +922,9 @@ def etm_figures() -> list[Figure]:
         return f"{100 * (model / thesis - 1):+.1f} %"
 
     # the bus: the thesis's winding (nc turns of SCu) and the same copper rewound to the most
-    # turns whose voltages stay in linear modulation (MotorDesign.rewound)
+    # turns whose voltages stay in linear modulation (ETMDesign.rewound)
     n_bus = motor.bus_turns_per_coil
-    bus_motor = MotorDesign().rewound(n_bus).build(max_shaft_speed_rad_s=7500 * RPM_TO_RAD_S, bus_voltage_V=600.0)
+    bus_motor = ETMDesign().rewound(n_bus).build(max_shaft_speed_rad_s=7500 * RPM_TO_RAD_S, bus_voltage_V=600.0)
     wv = w[1:]
     u_thesis = motor.operating_point(motor.max_torque_Nm_at(wv), wv)
     u_bus = bus_motor.operating_point(bus_motor.max_torque_Nm_at(wv), wv)
@@ -1024,7 +1024,7 @@ def etm_figures() -> list[Figure]:
         Figure(
             "etm_t5_t6.png",
             "Losses and temperatures of the T4 motor at the three T5/T6 speeds, model against thesis",
-            f"`Motor.operating_point` on the envelope at 2550/4950/7500 rpm — checks T5 and T6: torque "
+            f"`ETM.operating_point` on the envelope at 2550/4950/7500 rpm — checks T5 and T6: torque "
             f"{triple(op5.torque_Nm, (583.3, 300.5, 198.3), '.1f')} N·m; QCu "
             f"{triple(losses5['copper'], T5_LOSSES_KW['copper'], '.3f')} kW, QS,Fe "
             f"{triple(losses5['stator_iron'], T5_LOSSES_KW['stator_iron'], '.3f')} kW, QR,Fe "
@@ -1248,9 +1248,9 @@ def brakes_figures() -> list[Figure]:
     """Return the brake torques against the pedal and the regenerative blend (29)."""
     import numpy as np
 
-    from hev_gym.components.brakes import BrakeDesign
+    from hev_gym.components.brakes import BrakesDesign
 
-    brakes = BrakeDesign().build()
+    brakes = BrakesDesign().build()
     d = brakes.design
     kb = np.linspace(0.0, 1.0, 201)
     front, rear = brakes.torques_Nm(kb)

@@ -30,9 +30,9 @@ THESIS = {  # Part III, its own track: lap time [s] and total energy [MJ] (T18/T
 
 def lap(vehicle, chassis: str = "mujoco"):
     import gymnasium as gym
+    from hev_gym.agents.aecms import AECMSPolicy
 
     import hev_gym  # noqa: F401 - registers the env ids
-    from hev_gym.agents.aecms import AECMSPolicy
     from hev_gym.envs.evaluate import run_episode
 
     env = gym.make("HEVLap-v0", vehicle=vehicle, chassis=chassis, objective="thesis")

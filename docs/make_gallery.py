@@ -32,9 +32,9 @@ OUT = ROOT / "docs" / "gallery"
 
 def _env(chassis: str, camera: str, size=(480, 360)):
     import gymnasium as gym
+    from hev_gym.agents.aecms import AECMSPolicy
 
     import hev_gym  # noqa: F401 - registers the env ids
-    from hev_gym.agents.aecms import AECMSPolicy
 
     env = gym.make("HEVLap-v0", chassis=chassis, objective="thesis", render_mode="rgb_array",
                    render_camera=camera, render_size=size)
@@ -91,9 +91,9 @@ def report_screenshot() -> Path:
     """Write the report's screenshot; return its path."""
     from PIL import Image
 
+    from hev_gym.analysis.report import build_report
     from hev_gym.apps.browser import Page
     from hev_gym.apps.cli import main
-    from hev_gym.analysis.report import build_report
 
     with tempfile.TemporaryDirectory() as tmp:
         for policy in ("aecms", "const:1"):

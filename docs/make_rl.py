@@ -72,6 +72,7 @@ def evaluate(runs: Path) -> dict[str, Any]:
     """Return the JSON of every run in ``runs`` on the four cycles (see the module doc)."""
     from hev_gym.agents.aecms import AECMSPolicy
     from hev_gym.agents.sb3 import load_model
+
     from hev_gym.envs.evaluate import run_episode
 
     cards = sorted(runs.glob("*_s[0-9]*.json"))

@@ -44,8 +44,8 @@ def test_rows_have_the_spec_keys_and_gaps(rows):
 
 
 def test_with_dp_fuel_is_corrected_at_the_dp_marginal_cost_of_charge(rows):
-    from hev_gym.core.constants import GASOLINE_DENSITY_KG_L, GASOLINE_LHV_J_KG
     from hev_gym.components.vehicle import load_vehicle
+    from hev_gym.core.constants import GASOLINE_DENSITY_KG_L, GASOLINE_LHV_J_KG
 
     pack = load_vehicle("thesis_neutral").battery.energy_J
     for r in rows:

@@ -17,7 +17,12 @@ import pickle
 import numpy as np
 import pytest
 
-from hev_gym.components.driver import DriverDesign, PedalController, SteeringController, SteeringGains
+from hev_gym.components.driver import (
+    DriverDesign,
+    PedalController,
+    SteeringController,
+    SteeringGains,
+)
 from hev_gym.kernels import driver as kernel
 
 RTOL = 1e-13
@@ -162,9 +167,9 @@ def test_stopping_distance_uses_the_smaller_force():  # (12)
 def test_throttle_is_the_state_and_reset_releases_it():
     p = pedal()
     p.pedals(5.0, 200.0, 50.0, 0.2)
-    assert p.throttle == pytest.approx(0.4) and p.state[kernel.PEDAL_THROTTLE] == p.throttle
+    assert p.throttle_pedal == pytest.approx(0.4) and p.state[kernel.PEDAL_THROTTLE] == p.throttle_pedal
     p.reset()
-    assert p.throttle == 0.0 and np.all(p.state == 0.0)
+    assert p.throttle_pedal == 0.0 and np.all(p.state == 0.0)
 
 
 def test_changing_a_pedal_parameter_rebuilds_the_tables():

@@ -14,11 +14,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from hev_gym.components.vehicle import load_vehicle
 from hev_gym.core.constants import GASOLINE_LHV_J_KG
 from hev_gym.kernels import powertrain as pk
 from hev_gym.kernels.tables import powertrain_tables
 from hev_gym.sim.powertrain import LOSS_NAMES, aecms_split, solve
-from hev_gym.components.vehicle import load_vehicle
 
 REF = np.load(Path(__file__).parent / "data" / "powertrain_reference.npz")
 VEHICLES = ("thesis_neutral", "thesis_sport", "thesis_example")

@@ -14,8 +14,6 @@ import math
 import numpy as np
 import pytest
 
-from hev_gym.core.constants import GRAVITY_M_S2
-from hev_gym.apps.perf_cli import add_perf_parser, format_performance, json_object
 from hev_gym.analysis.performance import (
     KMH,
     PERFORMANCE_KEYS,
@@ -29,8 +27,10 @@ from hev_gym.analysis.performance import (
     top_speed,
     tractive_force_N,
 )
-from hev_gym.sim.powertrain import path_limits
+from hev_gym.apps.perf_cli import add_perf_parser, format_performance, json_object
 from hev_gym.components.vehicle import BUNDLED_VEHICLES, load_vehicle
+from hev_gym.core.constants import GRAVITY_M_S2
+from hev_gym.sim.powertrain import path_limits
 
 V100 = 100.0 * KMH
 
@@ -240,7 +240,7 @@ def test_speed_limited_vmax_is_6000_rpm_in_top_gear(results, neutral):
     r = results["thesis_neutral"]
     d = neutral.design
     v_limit = (
-        neutral.engine.max_speed_rad_s
+        neutral.ice.max_speed_rad_s
         * neutral.wheel_radius_m
         / (d.differential.ratio * min(d.gearbox.ratios))
     )  # (50), (102)

@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from hev_gym.sim.powertrain import LOSS_NAMES, Powertrain, aecms_split, solve
 from hev_gym.components.vehicle import load_vehicle
+from hev_gym.sim.powertrain import LOSS_NAMES, Powertrain, aecms_split, solve
 
 DT = 0.01
 

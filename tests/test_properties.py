@@ -27,10 +27,10 @@ import pytest
 from hypothesis import given, reject, settings
 from hypothesis import strategies as st
 
+from hev_gym.components.vehicle import VehicleDesign, load_vehicle
 from hev_gym.design.space import PARAMETERS, DesignSpace
 from hev_gym.envs.cycle import HEVCycleEnv
 from hev_gym.sim.powertrain import LOSS_NAMES
-from hev_gym.components.vehicle import VehicleDesign, load_vehicle
 
 BASE = load_vehicle("thesis_neutral")
 SPACE = DesignSpace("all")
@@ -75,7 +75,7 @@ def test_random_valid_designs_build_drive_and_close_the_audit(x01):
         reject()
     vehicle = design.build()
 
-    maps = vehicle.engine.maps
+    maps = vehicle.ice.maps
     for f in dataclasses.fields(maps):
         a = np.asarray(getattr(maps, f.name), dtype=float)
         if f.name == "bsfc_g_kWh":  # (83) is undefined (NaN) where the brake power is not positive
@@ -84,9 +84,9 @@ def test_random_valid_designs_build_drive_and_close_the_audit(x01):
         else:
             assert np.all(np.isfinite(a)), f"engine map {f.name} has NaN/inf"
     assert np.all(maps.fuel_rate_kg_s >= 0.0)
-    for name, table in vehicle.motor.map_tables().items():
+    for name, table in vehicle.etm.map_tables().items():
         assert np.all(np.isfinite(table)), f"motor table {name} has NaN/inf"
-    assert np.all(vehicle.motor.map_tables()["total_loss_W"] >= 0.0)
+    assert np.all(vehicle.etm.map_tables()["total_loss_W"] >= 0.0)
     budget = dataclasses.asdict(vehicle.mass_budget)
     assert all(math.isfinite(float(m)) and float(m) >= 0.0 for m in budget.values()), budget
     assert math.isfinite(vehicle.mass_kg) and vehicle.mass_kg > design.chassis.mass_kg

@@ -16,9 +16,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from hev_gym.sim import tracks as T
 from hev_gym.kernels import track as kt
 from hev_gym.kernels.jit import jit
+from hev_gym.sim import tracks as T
 from hev_gym.sim.tracks import (
     MIN_TURN_RADIUS_M,
     STRAIGHT_RADIUS_M,
@@ -697,7 +697,7 @@ def test_kernel_is_what_the_track_methods_call():
                 == track.roadside_distance(x, y, psi, s, max_m=120.0)[k]
                 == track.roadside_distance_scalar(x[k], y[k], psi[k], s[k], 120.0))
         s_car, lat_car, head_car = kt.project(tt, x[k], y[k], s[k])
-        assert kt.march_ray(tt, x[k], y[k], psi[k], s_car, lat_car, head_car, 120.0) == \
+        assert kt.march_ray(tt, x[k], y[k], psi[k], s_car, lat_car, head_car, 120.0) ==\
             kt.roadside_distance(tt, x[k], y[k], psi[k], s[k], 120.0)
 
 

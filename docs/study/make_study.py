@@ -24,13 +24,13 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
+from hev_gym.agents.aecms import AECMSPolicy  # noqa: E402
 
 import hev_gym  # noqa: E402, F401
-from hev_gym.agents.aecms import AECMSPolicy  # noqa: E402
-from hev_gym.design.evaluate import make_lap_env  # noqa: E402
-from hev_gym.envs.evaluate import run_episode  # noqa: E402
 from hev_gym.analysis.performance import run_performance  # noqa: E402
 from hev_gym.components.vehicle import load_vehicle  # noqa: E402
+from hev_gym.design.evaluate import make_lap_env  # noqa: E402
+from hev_gym.envs.evaluate import run_episode  # noqa: E402
 
 ALPHAS = (0.01, 1.0, 100.0)
 THESIS = {  # Part III: T15/T19/T23 powers, lap times, energies, Fig. 84/91/98 masses (powertrain)

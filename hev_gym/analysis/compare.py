@@ -351,10 +351,10 @@ def compare_figures(
     for name, tr in traces.items():
         stem = Path(name).stem if name.endswith(".zip") else name
         on = tr["ice_torque_Nm"] > 0
-        paths.append(engine_bsfc_map(u.vehicle.engine, out / f"{prefix}_{stem}_bsfc_points.png",
+        paths.append(engine_bsfc_map(u.vehicle.ice, out / f"{prefix}_{stem}_bsfc_points.png",
                                      tr["ice_rpm"][on], tr["ice_torque_Nm"][on],
                                      title=f"{stem}: engine operating points"))
-        paths.append(motor_efficiency_map(u.vehicle.motor, out / f"{prefix}_{stem}_etm_points.png",
+        paths.append(motor_efficiency_map(u.vehicle.etm, out / f"{prefix}_{stem}_etm_points.png",
                                           tr["etm_rpm"], tr["etm_torque_Nm"],
                                           title=f"{stem}: ETM operating points"))
     return paths

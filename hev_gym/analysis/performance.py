@@ -78,12 +78,12 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import ArrayLike
 
+from hev_gym.components.vehicle import Vehicle, VehicleDesign, load_vehicle
 from hev_gym.core.checks import require_range
 from hev_gym.core.constants import GRAVITY_M_S2
 from hev_gym.kernels import powertrain as pk
 from hev_gym.kernels.tables import powertrain_tables
 from hev_gym.sim.powertrain import FlowRow, Powertrain, path_limits
-from hev_gym.components.vehicle import Vehicle, VehicleDesign, load_vehicle
 
 KMH = 1.0 / 3.6
 """One km/h in m/s."""
@@ -265,7 +265,7 @@ class _Car:
         self.declutched_factor = float(
             self.gearbox.effective_mass_factor_at_ratio(self.diff_ratio, 1.0)
         )
-        self.motor_max_shaft_rad_s = float(vehicle.motor.max_speed_rad_s)
+        self.motor_max_shaft_rad_s = float(vehicle.etm.max_speed_rad_s)
         self.tables = powertrain_tables(vehicle)
         self.brakes = vehicle.brakes
 
@@ -639,7 +639,7 @@ def tractive_force_N(
     re = float(v_obj.wheel_radius_m)
     w = np.asarray(speed_m_s, dtype=float) / re
     ct, ce, _, w_sh, _, _, _ = path_limits(v_obj, np.asarray(gear), w, soc0, dt_s)
-    ce = np.where(w_sh <= v_obj.motor.max_speed_rad_s, ce, 0.0)
+    ce = np.where(w_sh <= v_obj.etm.max_speed_rad_s, ce, 0.0)
     return (ct + ce) / re  # (101)
 
 
@@ -681,8 +681,8 @@ def top_speed(
     d = v_obj.design
     re = float(v_obj.wheel_radius_m)
     i_diff = float(d.differential.ratio)
-    v_motor = float(v_obj.motor.max_speed_rad_s) * re / i_diff
-    v_engine = float(v_obj.engine.max_speed_rad_s) * re / (i_diff * min(d.gearbox.ratios))
+    v_motor = float(v_obj.etm.max_speed_rad_s) * re / i_diff
+    v_engine = float(v_obj.ice.max_speed_rad_s) * re / (i_diff * min(d.gearbox.ratios))
     grid = np.arange(resolution_m_s, v_motor, resolution_m_s)
     specials = [v_engine * (1 - 1e-9), v_engine * (1 + 1e-9), v_motor * (1 - 1e-9)]
     grid = np.unique(np.concatenate([grid, [s for s in specials if s <= v_motor]]))
@@ -730,7 +730,7 @@ def gradeability(
     # (106): ETM starting torque (with the battery limits) + the engine's peak torque
     # through the slipping clutch and the first gear
     _, ce0, _, _, _, _, _ = path_limits(v_obj, 1, 0.0, soc0, 0.01)
-    eng = v_obj.engine.summary()
+    eng = v_obj.ice.summary()
     c_ice_max = float(eng["max_torque_Nm"])
     w_peak = float(eng["max_torque_rpm"]) * 2.0 * math.pi / 60.0
     eta_gb = float(v_obj.gearbox.efficiency(w_peak, 1.0))

@@ -21,12 +21,12 @@ from hev_gym.core.constants import RAD_S_TO_RPM  # noqa: E402
 if TYPE_CHECKING:
     import gymnasium as gym
 
-    from hev_gym.components.etm import Motor
-    from hev_gym.components.ice import Engine
+    from hev_gym.components.etm import ETM
+    from hev_gym.components.ice import ICE
 
 
 def engine_bsfc_map(
-    engine: Engine,
+    engine: ICE,
     path: str | Path,
     points_rpm: ArrayLike | None = None,
     points_Nm: ArrayLike | None = None,
@@ -35,7 +35,7 @@ def engine_bsfc_map(
     """Write the engine BSFC map with its full-load curve (Fig. 52/76) and return the path.
 
     Args:
-        engine: a built ``hev_gym.components.ice.Engine``.
+        engine: a built ``hev_gym.components.ice.ICE``.
         path: PNG file to write.
         points_rpm, points_Nm: optional operating points (engine speed, torque) to overlay.
         title: figure title.
@@ -64,7 +64,7 @@ def engine_bsfc_map(
 
 
 def motor_efficiency_map(
-    motor: Motor,
+    motor: ETM,
     path: str | Path,
     points_rpm: ArrayLike | None = None,
     points_Nm: ArrayLike | None = None,
@@ -180,10 +180,10 @@ def lap_figures(env: gym.Env, trace: dict, out: str | Path, prefix: str = "lap")
     paths.append(_save(fig, out / f"{prefix}_track_map.png"))
 
     on = trace["ice_torque_Nm"] > 0
-    paths.append(engine_bsfc_map(u.vehicle.engine, out / f"{prefix}_bsfc_points.png",
+    paths.append(engine_bsfc_map(u.vehicle.ice, out / f"{prefix}_bsfc_points.png",
                                  trace["ice_rpm"][on], trace["ice_torque_Nm"][on],
                                  title="Engine BSFC map and operating points (thesis Fig. 76/89)"))
-    paths.append(motor_efficiency_map(u.vehicle.motor, out / f"{prefix}_etm_points.png",
+    paths.append(motor_efficiency_map(u.vehicle.etm, out / f"{prefix}_etm_points.png",
                                       trace["etm_rpm"], trace["etm_torque_Nm"],
                                       title="ETM efficiency map and operating points (thesis Fig. 77/90)"))
 
@@ -219,10 +219,10 @@ def cycle_figures(env: gym.Env, trace: dict, out: str | Path, prefix: str = "cyc
     ax.set_title(f"{prefix}: speed and SOC")
     paths.append(_save(fig, out / f"{prefix}_speed_soc.png"))
     on = trace["ice_torque_Nm"] > 0
-    paths.append(engine_bsfc_map(u.vehicle.engine, out / f"{prefix}_bsfc_points.png",
+    paths.append(engine_bsfc_map(u.vehicle.ice, out / f"{prefix}_bsfc_points.png",
                                  trace["ice_rpm"][on], trace["ice_torque_Nm"][on],
                                  title="Engine BSFC map and operating points"))
-    paths.append(motor_efficiency_map(u.vehicle.motor, out / f"{prefix}_etm_points.png",
+    paths.append(motor_efficiency_map(u.vehicle.etm, out / f"{prefix}_etm_points.png",
                                       trace["etm_rpm"], trace["etm_torque_Nm"],
                                       title="ETM efficiency map and operating points"))
     return paths

@@ -54,7 +54,7 @@ def _trace_record(trace: dict[str, np.ndarray]) -> dict[str, list]:
 def vehicle_maps(vehicle: Any) -> dict[str, Any]:
     """Return the engine BSFC map (with its full-load curve) and the motor efficiency map
     (with its motoring and generating envelopes) as JSON-ready grids."""
-    m = vehicle.engine.maps
+    m = vehicle.ice.maps
     rpm = np.asarray(m.speed_rad_s) * RAD_S_TO_RPM
     tq = np.asarray(m.torque_Nm)
     bsfc = np.where(np.isfinite(m.bsfc_g_kWh) & (tq > 0), m.bsfc_g_kWh, np.nan)
@@ -71,7 +71,7 @@ def vehicle_maps(vehicle: Any) -> dict[str, Any]:
             grid[inside, j] = np.interp(t_grid[inside], xs, ys)
     lo = float(np.nanmin(grid)) if np.isfinite(grid).any() else 200.0
     grid = np.where(grid > 2.2 * lo, np.nan, grid)
-    motor = vehicle.motor
+    motor = vehicle.etm
     w = np.linspace(0.02, 1.0, 60) * motor.max_speed_rad_s
     tmax = motor.max_torque_Nm_at(w)
     tgen = motor.max_generating_torque_Nm_at(w)

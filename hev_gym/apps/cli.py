@@ -15,8 +15,8 @@ if TYPE_CHECKING:
     import gymnasium as gym
     import numpy as np
 
-    from hev_gym.envs.evaluate import Policy
     from hev_gym.components.vehicle import Vehicle
+    from hev_gym.envs.evaluate import Policy
 
 
 class UserError(Exception):
@@ -75,8 +75,8 @@ def write_vehicle_plots(vehicle: Vehicle, out: Path) -> list[Path]:
 
     n = vehicle.name
     return [
-        plots.engine_bsfc_map(vehicle.engine, out / f"{n}_bsfc_map.png", title=f"{n}: engine BSFC map"),
-        plots.motor_efficiency_map(vehicle.motor, out / f"{n}_etm_efficiency_map.png", title=f"{n}: ETM efficiency map"),
+        plots.engine_bsfc_map(vehicle.ice, out / f"{n}_bsfc_map.png", title=f"{n}: engine BSFC map"),
+        plots.motor_efficiency_map(vehicle.etm, out / f"{n}_etm_efficiency_map.png", title=f"{n}: ETM efficiency map"),
         plots.mass_split(vehicle.mass_budget.as_dict(), out / f"{n}_mass_split.png", title=f"{n}: mass split"),
     ]
 
@@ -285,10 +285,10 @@ def build_parser() -> argparse.ArgumentParser:
     cyc.set_defaults(func=cmd_cycle)
     from hev_gym.analysis.bench import add_bench_parser
     from hev_gym.analysis.compare import add_compare_parser
-    from hev_gym.design.cli import add_optimize_parser
-    from hev_gym.apps.perf_cli import add_perf_parser
     from hev_gym.analysis.report import add_report_parser
+    from hev_gym.apps.perf_cli import add_perf_parser
     from hev_gym.apps.video import add_video_parser
+    from hev_gym.design.cli import add_optimize_parser
 
     add_perf_parser(sub)
     add_optimize_parser(sub)

@@ -52,8 +52,10 @@ def add_perf_parser(subparsers: Any) -> argparse.ArgumentParser:
 
 def cmd_perf(args: argparse.Namespace) -> int:
     """Run the performance tests on ``args.vehicle`` and print the table or JSON; return 0."""
-    from hev_gym.apps.cli import _vehicle  # the shared --set parsing; imported late (cli imports us)
     from hev_gym.analysis.performance import run_performance_detailed
+    from hev_gym.apps.cli import (
+        _vehicle,  # the shared --set parsing; imported late (cli imports us)
+    )
 
     design = _vehicle(args.vehicle, getattr(args, "set", None))
     result = run_performance_detailed(design, gears=getattr(args, "gears", "schedule"))

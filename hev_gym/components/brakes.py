@@ -39,6 +39,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from hev_gym.core.checks import require_range
+from hev_gym.core.deprecation import renamed_module_attributes
 from hev_gym.kernels import driveline as kernel
 
 WHEEL_ORDER = ("front_left", "front_right", "rear_left", "rear_right")
@@ -49,7 +50,7 @@ WHEEL_ORDER = ("front_left", "front_right", "rear_left", "rear_right")
 
 
 @dataclass(frozen=True)
-class BrakeDesign:
+class BrakesDesign:
     """Design of the four disc brakes (§7) and of the stability program (§7.5).
 
     ``front_disc_radius_m`` and ``rear_to_front_radius`` are the thesis's optimisation
@@ -76,7 +77,7 @@ class BrakeDesign:
     """ESP dead band, relative part [-] of |Ẏr,want|: the kinematic target (32) ignores
     the tyres' slip angles, so a normally understeering car is 5-10 % below it in a
     steady turn; 10 % keeps the ESP out of normal cornering."""
-    esp_gain_Nm_s_rad: float = 2000.0
+    esp_gain_Nms_rad: float = 2000.0
     """ESP proportional gain [N·m per rad/s of yaw-rate error beyond the dead band].
     A wheel torque C at the half-track wv/2 ~ 0.79 m on a 0.339 m tyre is a yaw moment
     ~2.3·C; with a yaw inertia of ~2500 kg·m² (1.5 t coupé) 2000 N·m per rad/s corrects
@@ -114,7 +115,7 @@ class BrakeDesign:
         )
         require_range("brakes.esp_relative_threshold", self.esp_relative_threshold, 0.0, 1.0)
         require_range(
-            "brakes.esp_gain_Nm_s_rad", self.esp_gain_Nm_s_rad, 0.0, None, unit="N·m·s/rad"
+            "brakes.esp_gain_Nms_rad", self.esp_gain_Nms_rad, 0.0, None, unit="N·m·s/rad"
         )
         require_range("brakes.esp_max_torque_Nm", self.esp_max_torque_Nm, 0.0, None, unit="N·m")
         require_range("brakes.esp_min_speed_m_s", self.esp_min_speed_m_s, 0.0, None, unit="m/s")
@@ -137,12 +138,12 @@ class BrakeDesign:
         return 5.0 + 2.0 * 0.8 + 7.00 * self.rear_disc_radius_m  # (30)
 
     @property
-    def inertia_front_kg_m2(self) -> float:
+    def inertia_front_kgm2(self) -> float:
         """Return the brake inertia of ONE front wheel Ib,f = mb,f·Rb,f² [kg·m²] (31)."""
         return self.mass_front_kg * self.front_disc_radius_m**2  # (31)
 
     @property
-    def inertia_rear_kg_m2(self) -> float:
+    def inertia_rear_kgm2(self) -> float:
         """Return the brake inertia of ONE rear wheel Ib,r = mb,r·Rb,r² [kg·m²] (31)."""
         return self.mass_rear_kg * self.rear_disc_radius_m**2  # (31)
 
@@ -157,7 +158,7 @@ class BrakeDesign:
 
 
 @functools.lru_cache(maxsize=64)
-def _build_brakes(design: BrakeDesign) -> Brakes:
+def _build_brakes(design: BrakesDesign) -> Brakes:
     return Brakes(design)
 
 
@@ -173,7 +174,7 @@ class Brakes:
         max_rear_axle_Nm: Cb,r at kb = 1 [N·m].
     """
 
-    def __init__(self, design: BrakeDesign) -> None:
+    def __init__(self, design: BrakesDesign) -> None:
         self.design = design
         d = design
         caliper_pressure_max_Pa = d.max_pressure_Pa / 4.0
@@ -285,3 +286,6 @@ class StabilityProgram:
         kernel.esp_wheel_brake_torques_many(self.tables, *args, torques, active)
         return torques.reshape(shape + (4,)), active.reshape(shape)
 
+
+
+__getattr__ = renamed_module_attributes(__name__, {"BrakeDesign": "BrakesDesign"}, globals())  # old spelling

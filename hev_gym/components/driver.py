@@ -14,6 +14,7 @@ from typing import Any
 import numpy as np
 
 from hev_gym.core.checks import require_range
+from hev_gym.core.deprecation import warn_renamed
 from hev_gym.kernels import driver as kernel
 from hev_gym.kernels.jit import FixedTypes
 
@@ -186,13 +187,19 @@ class PedalController:
         return tables
 
     @property
-    def throttle(self) -> float:
-        """Return the throttle k of the ramp (14) after the last step [-]."""
+    def throttle_pedal(self) -> float:
+        """Return the accelerator pedal k of the ramp (14) after the last step [-]."""
         return float(self.state[kernel.PEDAL_THROTTLE])
 
-    @throttle.setter
-    def throttle(self, value: float) -> None:
+    @throttle_pedal.setter
+    def throttle_pedal(self, value: float) -> None:
         self.state[kernel.PEDAL_THROTTLE] = value
+
+    @property
+    def throttle(self) -> float:
+        """Deprecated spelling of :attr:`throttle_pedal` (``throttle`` is the engine's kt)."""
+        warn_renamed("PedalController.throttle", "PedalController.throttle_pedal")
+        return self.throttle_pedal
 
     def turn_speed_m_s(self, turn_radius_m: float) -> float:
         """Return vturn of (15), kv·Rturn, capped smoothly by the tyres' lateral grip:

@@ -14,7 +14,7 @@ From them the module builds, once per design:
   resistance / magnet-flux coupling is iterated to its fixed point, vectorised;
 * the VSI (57) and maps of the losses and temperatures over (speed, torque fraction).
 
-The runtime :class:`Motor` reads those maps; :meth:`Motor.operating_point` solves one
+The runtime :class:`ETM` reads those maps; :meth:`ETM.operating_point` solves one
 point exactly (no maps).
 
 Reading of the thesis (details and reasons in ``docs/deviations/etm.md``):
@@ -48,7 +48,7 @@ Reading of the thesis (details and reasons in ``docs/deviations/etm.md``):
 * **The bus fixes the turn count, not the machine.** The printed winding (nc = 23 turns
   of 12 mm² for T4) needs 2.2 kV RMS per phase, beyond linear modulation (§10.1: 367 V);
   no connection of a phase's coils needs less than one coil's voltage. The same copper as
-  fewer turns of a larger section (:meth:`MotorDesign.rewound`) has the same torque,
+  fewer turns of a larger section (:meth:`ETMDesign.rewound`) has the same torque,
   losses, temperatures and bus power at n'/nc of the voltage; each motor reports the most
   turns that fit (``bus_turns_per_coil``: 3 for T4).
 * **Zws (159)** is the equivalent insulation layer over the slot walls, the S slots in
@@ -70,9 +70,10 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike
 
+from hev_gym.components.maps import GridMap2D
 from hev_gym.core.checks import require_int, require_range
 from hev_gym.core.constants import AMBIENT_C, RAD_S_TO_RPM, RPM_TO_RAD_S
-from hev_gym.components.maps import GridMap2D
+from hev_gym.core.deprecation import renamed_module_attributes
 
 # --------------------------------------------------------------------------- fixed constants
 
@@ -83,7 +84,7 @@ SLOTS_PER_POLE_PER_PHASE = 2
 """Spp [-]: slots per pole and per phase, so S = 2·2p·mph (App. A.2, Fig. 28)."""
 
 MAX_POLE_PAIRS = 16
-"""Largest pole-pair count accepted by :class:`MotorDesign` (a design-space bound)."""
+"""Largest pole-pair count accepted by :class:`ETMDesign` (a design-space bound)."""
 
 AIR_GAP_M = 0.002
 """eag [m]: air-gap thickness, 2 mm (App. A.2, Fig. 28)."""
@@ -234,8 +235,8 @@ _FIXED_POINT_MAX_ITER = 60
 
 
 @dataclass(frozen=True)
-class MotorDesign:
-    """Dimensions of the PMSM (T3), defaults the T4 motor; ``build()`` gives a :class:`Motor`.
+class ETMDesign:
+    """Dimensions of the PMSM (T3), defaults the T4 motor; ``build()`` gives a :class:`ETM`.
 
     Everything else (phases, slots, air gap, fill, shaft, materials, thermal constants) is
     fixed by the module constants. Derived geometry (129)-(134) and masses (58) are
@@ -451,7 +452,7 @@ class MotorDesign:
             + MAGNET_DENSITY_KG_M3 * self.magnet_volume_m3
         )
 
-    def rewound(self, turns_per_coil: int) -> MotorDesign:
+    def rewound(self, turns_per_coil: int) -> ETMDesign:
         """Return this design with ``turns_per_coil`` turns of the same copper per slot.
 
         The wire section becomes nc·SCu/n' (n' parallel strands or a thicker conductor), so
@@ -461,7 +462,7 @@ class MotorDesign:
         (42) and all voltages by n'/nc. This is how a winding is fitted to its bus voltage.
         """
         n = require_int("turns_per_coil", turns_per_coil, 1, self.turns_per_coil)
-        return MotorDesign(
+        return ETMDesign(
             pole_pairs=self.pole_pairs,
             rotor_length_m=self.rotor_length_m,
             inner_rotor_radius_m=self.inner_rotor_radius_m,
@@ -475,7 +476,7 @@ class MotorDesign:
         max_shaft_speed_rad_s: float = 7500.0 * RPM_TO_RAD_S,
         bus_voltage_V: float = 600.0,
         slot_reading: str = "model",
-    ) -> Motor:
+    ) -> ETM:
         """Return the runtime motor for a top shaft speed and DC-bus voltage (cached).
 
         Args:
@@ -614,7 +615,7 @@ class _Constants:
     g_shf: float  # 1/Zshf (156)
 
 
-def winding_to_stator_resistance_K_W(d: MotorDesign, reading: str = "model") -> float:
+def winding_to_stator_resistance_K_W(d: ETMDesign, reading: str = "model") -> float:
     """Return Zws [K/W], the conduction resistance between the winding and the stator (159).
 
     ``"model"`` (the product's reading): (159) prints 0.25·Sslot/(Lslot·lr·κCu,Fe), which has
@@ -628,7 +629,7 @@ def winding_to_stator_resistance_K_W(d: MotorDesign, reading: str = "model") -> 
     T5 losses and T6 temperatures imply Zws = 0.240 ± 0.001 K/W at all three of its speeds,
     which is this number. It is physically impossible: for T4 it is an insulation layer of
     equivalent thickness 0.24 K/W × κCu,Fe × S·Lslot·lr ≈ 0.21 m, four times the slot's
-    depth. Kept for the T6 validation (``MotorDesign.build(slot_reading="thesis")``).
+    depth. Kept for the T6 validation (``ETMDesign.build(slot_reading="thesis")``).
     """
     if reading not in SLOT_READINGS:
         raise ValueError(f"etm: slot_reading={reading!r}; allowed: {', '.join(SLOT_READINGS)}")
@@ -639,7 +640,7 @@ def winding_to_stator_resistance_K_W(d: MotorDesign, reading: str = "model") -> 
     return per_slot / (l_slot * d.n_slots)  # equivalent layer over the slot walls, S in parallel
 
 
-def _constants(d: MotorDesign, slot_reading: str = "model") -> _Constants:
+def _constants(d: ETMDesign, slot_reading: str = "model") -> _Constants:
     """Return the design constants of the model: winding, magnets, losses, thermal network."""
     lr = d.rotor_length_m
     rsh = SHAFT_RADIUS_M
@@ -827,7 +828,7 @@ def _solve_temperatures(c: _Constants, copper_coeffs, q_sfe, q_rfe, g_ag):
 
 
 def network_temperatures_C(
-    design: MotorDesign,
+    design: ETMDesign,
     copper_W: ArrayLike,
     stator_iron_W: ArrayLike,
     rotor_iron_W: ArrayLike,
@@ -991,7 +992,7 @@ def _vsi_loss_W(ac_power_W):
 
 
 @dataclass(frozen=True)
-class MotorOperatingPoint:
+class ETMOperatingPoint:
     """One exactly solved steady operating point (arrays shaped like the inputs).
 
     Currents and voltages are RMS per-phase dq components (phasor reading of (43)-(45)).
@@ -1059,8 +1060,8 @@ class MotorOperatingPoint:
         )
 
 
-class Motor:
-    """Runtime ETM built from a :class:`MotorDesign`: envelope, losses, bus power, temperatures.
+class ETM:
+    """Runtime ETM built from a :class:`ETMDesign`: envelope, losses, bus power, temperatures.
 
     All methods are vectorised (numpy broadcasting; scalars give 0-d arrays). Torque > 0
     is motoring, < 0 generating; speeds must be ≥ 0. The map-based methods evaluate a
@@ -1069,7 +1070,7 @@ class Motor:
     clamped, never extrapolated); callers keep requests inside the envelope.
 
     Attributes:
-        design: the :class:`MotorDesign`.
+        design: the :class:`ETMDesign`.
         base_speed_rad_s: ωb = ωsh,Max/3 [rad/s] (50).
         max_speed_rad_s: ωsh,Max [rad/s] (50).
         max_torque_Nm: Ce,Max,0 [N·m], shaft torque at 5 A/mm² at the base speed.
@@ -1080,7 +1081,7 @@ class Motor:
         rated_modulation_index: voltage_limit_V/Ubus [-], the largest Uph/Ubus of the map.
         bus_phase_voltage_limit_V: m̂VSI,max·Ubus [V RMS], the VSI's linear-modulation limit.
         bus_turns_per_coil: the most turns per coil whose voltages stay within that limit with
-            the same copper (see :meth:`MotorDesign.rewound`); 0 if even one turn exceeds it.
+            the same copper (see :meth:`ETMDesign.rewound`); 0 if even one turn exceeds it.
             Torque, losses, temperatures and bus power do not depend on the turn count.
         bus_voltage_V: Ubus [V].
         turns_per_coil: nc [-] (133).
@@ -1093,7 +1094,7 @@ class Motor:
 
     def __init__(
         self,
-        design: MotorDesign,
+        design: ETMDesign,
         max_shaft_speed_rad_s: float,
         bus_voltage_V: float,
         slot_reading: str = "model",
@@ -1362,7 +1363,7 @@ class Motor:
 
     # -- exact solve ---------------------------------------------------------------------
 
-    def operating_point(self, torque_Nm: ArrayLike, speed_rad_s: ArrayLike) -> MotorOperatingPoint:
+    def operating_point(self, torque_Nm: ArrayLike, speed_rad_s: ArrayLike) -> ETMOperatingPoint:
         """Return the exactly solved steady operating point (no maps), arrays shaped like the inputs."""
         t, w, _ = self._map_coords(torque_Nm, speed_rad_s)
         shape = t.shape
@@ -1381,7 +1382,7 @@ class Motor:
         def r(a):
             return np.asarray(a, dtype=float).reshape(shape)
 
-        return MotorOperatingPoint(
+        return ETMOperatingPoint(
             torque_Nm=r(sol["torque_Nm"]),
             speed_rad_s=r(sol["speed_rad_s"]),
             em_torque_Nm=r(sol["em_torque_Nm"]),
@@ -1427,7 +1428,12 @@ class Motor:
 
 @functools.lru_cache(maxsize=64)
 def _build_motor(
-    design: MotorDesign, max_shaft_speed_rad_s: float, bus_voltage_V: float, slot_reading: str = "model"
-) -> Motor:
+    design: ETMDesign, max_shaft_speed_rad_s: float, bus_voltage_V: float, slot_reading: str = "model"
+) -> ETM:
     """Return the cached runtime motor of a design, top speed, bus voltage and Zws reading."""
-    return Motor(design, max_shaft_speed_rad_s, bus_voltage_V, slot_reading)
+    return ETM(design, max_shaft_speed_rad_s, bus_voltage_V, slot_reading)
+
+
+__getattr__ = renamed_module_attributes(
+    __name__, {"Motor": "ETM", "MotorDesign": "ETMDesign", "MotorOperatingPoint": "ETMOperatingPoint"},  # old spelling
+    globals())

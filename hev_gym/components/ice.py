@@ -18,7 +18,7 @@ modelled by the 0-D crank-angle cycle of App. B (after Jeanmart [20] and Guzzell
   torque (82) and BSFC (83). Mass from (84), cylinder count from T10.
 
 The whole cycle runs vectorised over a (throttle kt, speed ωt) grid once per design and
-is reduced to :class:`EngineMaps`; the runtime :class:`Engine` reads the maps.
+is reduced to :class:`ICEMaps`; the runtime :class:`ICE` reads the maps.
 
 Crank angle convention (App. B, Fig. 116): 0° is firing TDC; expansion 0-180°, exhaust
 180-360°, intake 360-540°, compression 540-720°.
@@ -45,9 +45,10 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike
 
+from hev_gym.components.maps import GridMap2D
 from hev_gym.core.checks import require_int, require_range
 from hev_gym.core.constants import GASOLINE_LHV_J_KG, RAD_S_TO_RPM, RPM_TO_RAD_S, STOICH_AIR_FUEL
-from hev_gym.components.maps import GridMap2D
+from hev_gym.core.deprecation import renamed_module_attributes
 
 # =============================================================================== constants
 
@@ -171,7 +172,7 @@ MAX_CYCLES = 12
 
 
 @dataclass(frozen=True)
-class EngineDesign:
+class ICEDesign:
     """Design of the spark-ignition engine (§11.6 black box); defaults are the T8 engine.
 
     Validation windows (crank angles in the App. B convention, 0° = firing TDC):
@@ -196,7 +197,7 @@ class EngineDesign:
 
     Note: T8 lists 4 cylinders for 2513 cc, but T10 gives 5 for [2.2, 2.6[ l. The thesis's
     own T8 results (0.0477 g per cylinder) are for 4 cylinders, so the T8 engine is
-    ``EngineDesign(cylinders=4)`` (``T8_ENGINE``); ``EngineDesign()`` follows T10.
+    ``ICEDesign(cylinders=4)`` (``T8_ENGINE``); ``ICEDesign()`` follows T10.
     """
 
     displacement_cc: float = 2513.27
@@ -307,8 +308,8 @@ class EngineDesign:
         """Return θb [°] = ωt·tb·180/π (193), the crank angle swept during combustion."""
         return np.asarray(speed_rad_s, dtype=float) * self.combustion_time_s * (180.0 / math.pi)
 
-    def build(self, n_throttle: int = 21, n_speed: int = 27) -> Engine:
-        """Return the runtime :class:`Engine`, its maps computed once and cached per design.
+    def build(self, n_throttle: int = 21, n_speed: int = 27) -> ICE:
+        """Return the runtime :class:`ICE`, its maps computed once and cached per design.
 
         Args:
             n_throttle: nodes of the throttle axis kt in [0, 1].
@@ -319,14 +320,14 @@ class EngineDesign:
         return _build_engine(self, int(n_throttle), int(n_speed))
 
 
-T8_ENGINE = EngineDesign(cylinders=4)
+T8_ENGINE = ICEDesign(cylinders=4)
 """The example engine of T8: 4 cylinders, B = 10 cm, C = 8 cm, 2513 cc, θs = −15°."""
 
 
 # ======================================================================= geometry (App. B)
 
 
-def cylinder_volume_m3(design: EngineDesign, crank_deg: ArrayLike) -> np.ndarray:
+def cylinder_volume_m3(design: ICEDesign, crank_deg: ArrayLike) -> np.ndarray:
     """Return Vc(θ) [m³], the cylinder volume of the slider-crank (77)/(181)."""
     th = np.radians(np.asarray(crank_deg, dtype=float))
     b = design.rod_ratio
@@ -337,7 +338,7 @@ def cylinder_volume_m3(design: EngineDesign, crank_deg: ArrayLike) -> np.ndarray
     )
 
 
-def cylinder_volume_rate_m3_rad(design: EngineDesign, crank_deg: ArrayLike) -> np.ndarray:
+def cylinder_volume_rate_m3_rad(design: ICEDesign, crank_deg: ArrayLike) -> np.ndarray:
     """Return dVc/dθ [m³/rad], the derivative of (181) with respect to the crank angle."""
     th = np.radians(np.asarray(crank_deg, dtype=float))
     b = design.rod_ratio
@@ -406,12 +407,12 @@ class ValveGeometry:
         return np.where(lift < l1, a_seat, np.where(lift < l2, a_side, a_port))
 
 
-def intake_valve(design: EngineDesign) -> ValveGeometry:
+def intake_valve(design: ICEDesign) -> ValveGeometry:
     """Return the intake valve of T29: Dv,i = 0.36·B, lmax = 0.12·B."""
     return ValveGeometry(0.36 * design.bore_m, 0.12 * design.bore_m)
 
 
-def exhaust_valve(design: EngineDesign) -> ValveGeometry:
+def exhaust_valve(design: ICEDesign) -> ValveGeometry:
     """Return the exhaust valve of T29: Dv,e = 0.30·B, lmax = 0.12·B."""
     return ValveGeometry(0.30 * design.bore_m, 0.12 * design.bore_m)
 
@@ -436,7 +437,7 @@ def intake_pressure_Pa(throttle: ArrayLike) -> np.ndarray:
     return (0.2 + 0.8 * kt) * (P0_PA - INTAKE_LOSS_PA)  # (164)
 
 
-def friction_mean_pressure_Pa(design: EngineDesign, speed_rad_s: ArrayLike) -> np.ndarray:
+def friction_mean_pressure_Pa(design: ICEDesign, speed_rad_s: ArrayLike) -> np.ndarray:
     """Return pmf [Pa], the ETH friction model (81) with the SI values of T9.
 
     pmf = kf,1(Top)·(kf,2 + kf,3·C²·ωt²)·Πt,max·√(kf,4/B), walls at operating temperature
@@ -521,7 +522,7 @@ def _in_pumping_strokes(mid_deg: np.ndarray) -> np.ndarray:
 
 
 @functools.lru_cache(maxsize=64)
-def _cycle_grid(design: EngineDesign) -> _CycleGrid:
+def _cycle_grid(design: ICEDesign) -> _CycleGrid:
     """Return the crank-angle meshes of one design (cached)."""
     ivc, evo = design.intake_close_deg, design.exhaust_open_deg + 720.0
     ign = design.ignition_deg + 720.0
@@ -620,7 +621,7 @@ class CycleResult:
 
 
 def simulate_cycle(
-    design: EngineDesign,
+    design: ICEDesign,
     throttle: ArrayLike,
     speed_rad_s: ArrayLike,
     *,
@@ -663,7 +664,7 @@ def simulate_cycle(
     return CycleResult(**out)
 
 
-def _initial_trapped_state(design: EngineDesign, pin: np.ndarray):
+def _initial_trapped_state(design: ICEDesign, pin: np.ndarray):
     """Return a first guess (m, mf, U) at intake closure: ideal filling at pin.
 
     The residual (burnt gas at pex and Tex in VTDC) expands isentropically to pin and mixes
@@ -682,7 +683,7 @@ def _initial_trapped_state(design: EngineDesign, pin: np.ndarray):
     return m, fc * m, m * cv * t
 
 
-def _simulate(design: EngineDesign, kt, w, fired, wall_heat: bool, record_trace: bool) -> dict:
+def _simulate(design: ICEDesign, kt, w, fired, wall_heat: bool, record_trace: bool) -> dict:
     """Run cycles until the residual gas converges; flat arrays in, dict of flat arrays out."""
     grid = _cycle_grid(design)
     pin = intake_pressure_Pa(kt)
@@ -1047,7 +1048,7 @@ def _one_cycle(design, grid: _CycleGrid, pin, w, fired, m, mf, u, wall_heat, rec
 
 
 @dataclass(frozen=True)
-class EngineMaps:
+class ICEMaps:
     """Engine maps on a (throttle kt, speed ωt) grid, the reduced form of the cycle model.
 
     2-D arrays have shape (n_kt, n_w): row i is ``throttle[i]``, column j ``speed_rad_s[j]``.
@@ -1096,16 +1097,16 @@ class EngineMaps:
                      "pmp_Pa", "pmf_Pa", "eta_ti", "bsfc_g_kWh", "volumetric_efficiency",
                      "wall_heat_per_cycle_J"):
             if np.shape(getattr(self, name)) != shape:
-                raise ValueError(f"EngineMaps.{name} has shape {np.shape(getattr(self, name))}, "
+                raise ValueError(f"ICEMaps.{name} has shape {np.shape(getattr(self, name))}, "
                                  f"expected {shape}")
         for name in ("motoring_torque_Nm", "motoring_pmi_Pa", "motoring_pmp_Pa"):
             if np.shape(getattr(self, name)) != shape[1:]:
-                raise ValueError(f"EngineMaps.{name} has shape {np.shape(getattr(self, name))}, "
+                raise ValueError(f"ICEMaps.{name} has shape {np.shape(getattr(self, name))}, "
                                  f"expected {shape[1:]}")
 
 
-def build_maps(design: EngineDesign, n_throttle: int = 21, n_speed: int = 27) -> EngineMaps:
-    """Return the :class:`EngineMaps` of a design: the App. B cycle on the whole grid at once.
+def build_maps(design: ICEDesign, n_throttle: int = 21, n_speed: int = 27) -> ICEMaps:
+    """Return the :class:`ICEMaps` of a design: the App. B cycle on the whole grid at once.
 
     The firing grid and the unfired kt = 0 row (fuel cut-off) run in one vectorised call.
     """
@@ -1130,7 +1131,7 @@ def build_maps(design: EngineDesign, n_throttle: int = 21, n_speed: int = 27) ->
         bsfc = np.where(power > 0.0, 3.6e9 * fuel_rate / np.where(power > 0.0, power, 1.0),
                         np.nan)  # (83) in g/kWh
     f = slice(0, n_throttle)
-    return EngineMaps(
+    return ICEMaps(
         throttle=kt,
         speed_rad_s=w,
         torque_Nm=torque[f],
@@ -1152,16 +1153,16 @@ def build_maps(design: EngineDesign, n_throttle: int = 21, n_speed: int = 27) ->
 
 
 @functools.lru_cache(maxsize=32)
-def _build_engine(design: EngineDesign, n_throttle: int, n_speed: int) -> Engine:
+def _build_engine(design: ICEDesign, n_throttle: int, n_speed: int) -> ICE:
     """Return the runtime engine of a design (cached on the frozen, hashable design)."""
-    return Engine(design, build_maps(design, n_throttle, n_speed))
+    return ICE(design, build_maps(design, n_throttle, n_speed))
 
 
 # =============================================================================== runtime
 
 
-class Engine:
-    """Runtime engine: pure, vectorised reads of the :class:`EngineMaps` (bilinear, clamped).
+class ICE:
+    """Runtime engine: pure, vectorised reads of the :class:`ICEMaps` (bilinear, clamped).
 
     Inputs broadcast; throttle is clamped to [0, 1] and per-cycle values are held at the
     map edge outside [idle, max] (no extrapolation; rates such as power and fuel flow still
@@ -1174,7 +1175,7 @@ class Engine:
     power absorbed in overrun into friction, pumping and the cycle's heat loss.
     """
 
-    def __init__(self, design: EngineDesign, maps: EngineMaps) -> None:
+    def __init__(self, design: ICEDesign, maps: ICEMaps) -> None:
         self.design = design
         self.maps = maps
         kt, w = maps.throttle, maps.speed_rad_s
@@ -1284,7 +1285,7 @@ class Engine:
         """Return copies of the map axes and tables the runtime methods interpolate.
 
         Keys: ``throttle`` (n_kt,) and ``speed_rad_s`` (n_w,) axes; ``torque_Nm`` and
-        ``fuel_per_cycle_kg`` (n_kt, n_w) as in :class:`EngineMaps`; ``torque_envelope_Nm``
+        ``fuel_per_cycle_kg`` (n_kt, n_w) as in :class:`ICEMaps`; ``torque_envelope_Nm``
         (n_kt, n_w), the running maximum along kt that :meth:`throttle_for_torque` inverts;
         ``cycles_per_rad`` (float), ncyl/(4π), the factor of :meth:`fuel_rate_kg_s`. For
         the compiled kernels (``hev_gym.kernels.tables``).
@@ -1377,3 +1378,7 @@ class Engine:
             "pumping_bar_min": float(np.min(m.pmp_Pa) / 1e5),
             "pumping_bar_max": float(np.max(m.pmp_Pa) / 1e5),
         }
+
+
+__getattr__ = renamed_module_attributes(
+    __name__, {"Engine": "ICE", "EngineDesign": "ICEDesign", "EngineMaps": "ICEMaps"}, globals())  # old spelling

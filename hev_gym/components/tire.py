@@ -103,7 +103,7 @@ class TireDesign:
     radial_stiffness_N_m: float = 250e3
     """Kw,rad [N/m]: radial stiffness (18). A 245/45 R18 at 2.3-2.5 bar deflects about
     16 mm under 4 kN; passenger-car tyres measure 200-300 kN/m (Wong [4], ch. 1)."""
-    radial_damping_N_s_m: float = 500.0
+    radial_damping_Ns_m: float = 500.0
     """ϱw,rad [N·s/m]: radial damping (18). Rolling tyres have little damping: with a
     ~45 kg unsprung corner this is ζ = c/(2·sqrt(k·m)) = 0.07, inside the 0.03-0.1 band
     used for radial tyres in ride models."""
@@ -111,7 +111,7 @@ class TireDesign:
     """ϕ [-]: rolling-resistance coefficient (9), the same on both axles (§3.1)."""
     road_friction: float = 1.0
     """µttg [-]: tyre-to-ground friction relative to the dry road of the 1987 data."""
-    rim_tire_inertia_kg_m2: float = 1.2
+    rim_tire_inertia_kgm2: float = 1.2
     """Iw [kg·m²]: spin inertia of rim + tyre. A 245/45 R18 tyre (~11 kg, tread and belts
     near 0.3 m: ~0.9 kg·m²) on an 18 in alloy rim (~11 kg, ~0.3 kg·m²)."""
     mass_kg: float = 23.0
@@ -131,13 +131,13 @@ class TireDesign:
             unit="N/m",
         )
         require_range(
-            "tire.radial_damping_N_s_m", self.radial_damping_N_s_m, 0.0, None, unit="N·s/m"
+            "tire.radial_damping_Ns_m", self.radial_damping_Ns_m, 0.0, None, unit="N·s/m"
         )
         require_range("tire.rolling_resistance", self.rolling_resistance, 0.0, 0.1)
         require_range("tire.road_friction", self.road_friction, 0.0, 2.0, low_open=True)
         require_range(
-            "tire.rim_tire_inertia_kg_m2",
-            self.rim_tire_inertia_kg_m2,
+            "tire.rim_tire_inertia_kgm2",
+            self.rim_tire_inertia_kgm2,
             0.0,
             None,
             low_open=True,
@@ -204,7 +204,7 @@ class Tire:
     def __init__(self, design: TireDesign) -> None:
         self.design = design
         self.radius_m = design.radius_m
-        self.inertia_kg_m2 = design.rim_tire_inertia_kg_m2
+        self.inertia_kgm2 = design.rim_tire_inertia_kgm2
         self.mass_kg = design.mass_kg
         self.tables = kernel.tire_tables(design)
         """The :class:`~hev_gym.kernels.tire.TireTables` of this design."""

@@ -19,20 +19,21 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from hev_gym.core.checks import require_range, unknown_name_error
 from hev_gym.components.aero import AeroDesign
 from hev_gym.components.battery import BatteryDesign
-from hev_gym.components.brakes import BrakeDesign
+from hev_gym.components.brakes import BrakesDesign
 from hev_gym.components.differential import DifferentialDesign
-from hev_gym.components.etm import MotorDesign
+from hev_gym.components.driver import DriverDesign
+from hev_gym.components.etm import ETM, ETMDesign
 from hev_gym.components.fuel_tank import FuelTankDesign
 from hev_gym.components.gearbox import GearboxDesign
-from hev_gym.components.ice import EngineDesign
+from hev_gym.components.ice import ICE, ICEDesign
 from hev_gym.components.power_electronics import PowerElectronicsDesign
-from hev_gym.components.tire import TireDesign
-from hev_gym.core.constants import RPM_TO_RAD_S
-from hev_gym.components.driver import DriverDesign
 from hev_gym.components.psd import PsdDesign
+from hev_gym.components.tire import TireDesign
+from hev_gym.core.checks import require_range, unknown_name_error
+from hev_gym.core.constants import RPM_TO_RAD_S
+from hev_gym.core.deprecation import warn_renamed
 
 REFERENCE_CHASSIS_MASS_KG = 1200.0
 """mref of (17): the chassis mass for which the reference suspension stiffnesses hold."""
@@ -56,7 +57,7 @@ class ChassisDesign:
         yaw_radius_of_gyration_m: k_z [m]; Iz = m·k_z² (≈ 0.5·sqrt(L·length) rule of thumb).
         suspension_stiffness_front_N_m, suspension_stiffness_rear_N_m: Kref,i [N/m] per corner
             at mref = 1200 kg, scaled by (17) with the actual mass.
-        suspension_damping_front_N_s_m, suspension_damping_rear_N_s_m: per corner [N·s/m].
+        suspension_damping_front_Ns_m, suspension_damping_rear_Ns_m: per corner [N·s/m].
         antiroll_front_Nm_rad, antiroll_rear_Nm_rad: anti-roll bar stiffness [N·m/rad] at mref.
         rack_limit_m: |Δrp| limit [m] (Part II §3.5: 7.5 cm).
         steering_ratio_rad_per_m: road-wheel angle per rack travel [rad/m]
@@ -72,8 +73,8 @@ class ChassisDesign:
     yaw_radius_of_gyration_m: float = 1.30
     suspension_stiffness_front_N_m: float = 30000.0
     suspension_stiffness_rear_N_m: float = 32000.0
-    suspension_damping_front_N_s_m: float = 3000.0
-    suspension_damping_rear_N_s_m: float = 3200.0
+    suspension_damping_front_Ns_m: float = 3000.0
+    suspension_damping_rear_Ns_m: float = 3200.0
     antiroll_front_Nm_rad: float = 40000.0
     antiroll_rear_Nm_rad: float = 25000.0
     rack_limit_m: float = 0.075
@@ -90,8 +91,8 @@ class ChassisDesign:
         for name in (
             "suspension_stiffness_front_N_m",
             "suspension_stiffness_rear_N_m",
-            "suspension_damping_front_N_s_m",
-            "suspension_damping_rear_N_s_m",
+            "suspension_damping_front_Ns_m",
+            "suspension_damping_rear_Ns_m",
             "antiroll_front_Nm_rad",
             "antiroll_rear_Nm_rad",
         ):
@@ -112,13 +113,13 @@ class VehicleDesign:
     chassis: ChassisDesign = field(default_factory=ChassisDesign)
     driver: DriverDesign = field(default_factory=DriverDesign)
     psd: PsdDesign = field(default_factory=PsdDesign)
-    ice: EngineDesign = field(default_factory=EngineDesign)
-    etm: MotorDesign = field(default_factory=MotorDesign)
+    ice: ICEDesign = field(default_factory=ICEDesign)
+    etm: ETMDesign = field(default_factory=ETMDesign)
     battery: BatteryDesign = field(default_factory=BatteryDesign)
     power_electronics: PowerElectronicsDesign = field(default_factory=PowerElectronicsDesign)
     gearbox: GearboxDesign = field(default_factory=GearboxDesign)
     differential: DifferentialDesign = field(default_factory=DifferentialDesign)
-    brakes: BrakeDesign = field(default_factory=BrakeDesign)
+    brakes: BrakesDesign = field(default_factory=BrakesDesign)
     aero: AeroDesign = field(default_factory=AeroDesign)
     tire: TireDesign = field(default_factory=TireDesign)
     fuel_tank: FuelTankDesign = field(default_factory=FuelTankDesign)
@@ -135,6 +136,7 @@ class VehicleDesign:
 
     def get(self, dotted: str) -> Any:
         """Return the value of one dotted parameter."""
+        dotted = _current_name(dotted)
         _check_name(dotted)
         obj: Any = self
         for part in dotted.split("."):
@@ -143,7 +145,7 @@ class VehicleDesign:
 
     def replace(self, **dotted: Any) -> VehicleDesign:
         """Return a copy with dotted parameters replaced (``etm__pole_pairs`` works too)."""
-        flat = {k.replace("__", "."): v for k, v in dotted.items()}
+        flat = {_current_name(k.replace("__", ".")): v for k, v in dotted.items()}
         for k in flat:
             _check_name(k)
         return _replace_nested(self, flat, prefix="")
@@ -222,12 +224,12 @@ class Vehicle:
 
     def __init__(self, design: VehicleDesign) -> None:
         self.design = design
-        self.engine = design.ice.build()
+        self.ice = design.ice.build()
         self.gearbox = design.gearbox.build()
         # (50): the motor's top speed is the engine's top speed through the 6th gear
         max_shaft_speed = design.ice.max_rpm * RPM_TO_RAD_S / min(design.gearbox.ratios)
         self.power_electronics = design.power_electronics.build()
-        self.motor = design.etm.build(
+        self.etm = design.etm.build(
             max_shaft_speed_rad_s=max_shaft_speed,
             bus_voltage_V=design.power_electronics.bus_voltage_V,
         )
@@ -239,10 +241,10 @@ class Vehicle:
         self.fuel_tank = design.fuel_tank.build()
         self.mass_budget = MassBudget(
             chassis=design.chassis.mass_kg,
-            ice=self.engine.mass_kg,
-            gearbox=self.gearbox.mass_kg(float(self.engine.summary()["max_torque_Nm"])),
+            ice=self.ice.mass_kg,
+            gearbox=self.gearbox.mass_kg(float(self.ice.summary()["max_torque_Nm"])),
             differential=design.differential.mass_kg,
-            etm=self.motor.mass_kg,
+            etm=self.etm.mass_kg,
             battery=design.battery.mass_kg,
             fuel=self.fuel_tank.initial_mass_kg,
             brakes=design.brakes.total_mass_kg,
@@ -272,10 +274,22 @@ class Vehicle:
         """Return m/mref of (17), the factor applied to the reference stiffnesses."""
         return self.mass_kg / REFERENCE_CHASSIS_MASS_KG
 
+    @property
+    def engine(self) -> ICE:
+        """Deprecated spelling of :attr:`ice`."""
+        warn_renamed("Vehicle.engine", "Vehicle.ice")
+        return self.ice
+
+    @property
+    def motor(self) -> ETM:
+        """Deprecated spelling of :attr:`etm`."""
+        warn_renamed("Vehicle.motor", "Vehicle.etm")
+        return self.etm
+
     def info(self) -> dict[str, Any]:
         """Return the ``hev-gym info --json`` object (keys fixed by SPEC §6)."""
-        ice = self.engine.summary()
-        etm = self.motor.summary()
+        ice = self.ice.summary()
+        etm = self.etm.summary()
         bat = self.design.battery
         return {
             "vehicle": self.name,
@@ -286,7 +300,7 @@ class Vehicle:
                     "max_power_kW", "max_power_rpm", "max_pmi_bar", "max_pme_bar",
                     "max_indicated_efficiency", "mass_kg",
                 )
-            } | {"full_load": self.engine.full_load_curve()},
+            } | {"full_load": self.ice.full_load_curve()},
             "etm": {
                 k: etm[k]
                 for k in (
@@ -362,7 +376,7 @@ def design_from_toml(path: str | Path, name: str | None = None) -> VehicleDesign
 
 def design_from_dict(data: dict[str, Any]) -> VehicleDesign:
     """Return a VehicleDesign from nested dicts (TOML layout); unknown keys are errors."""
-    return _from_plain(VehicleDesign, data, prefix="")
+    return _from_plain(VehicleDesign, _renamed_in_layout(data), prefix="")
 
 
 # -- helpers ------------------------------------------------------------------------
@@ -390,6 +404,38 @@ def _leaf_names(cls: type, prefix: str = "") -> frozenset[str]:
         else:
             names.add(dotted)
     return frozenset(names)
+
+
+RENAMED_PARAMETERS = {
+    "chassis.suspension_damping_front_N_s_m": "chassis.suspension_damping_front_Ns_m",  # old spelling
+    "chassis.suspension_damping_rear_N_s_m": "chassis.suspension_damping_rear_Ns_m",  # old spelling
+    "tire.radial_damping_N_s_m": "tire.radial_damping_Ns_m",  # old spelling
+    "tire.rim_tire_inertia_kg_m2": "tire.rim_tire_inertia_kgm2",  # old spelling
+}
+"""Dotted parameter names renamed to the unit-suffix convention (``docs/architecture.md``):
+{old: new}. The old spelling still works, in overrides and TOML files, with a
+``DeprecationWarning``, for one release."""
+
+
+def _current_name(dotted: str) -> str:
+    new = RENAMED_PARAMETERS.get(dotted)
+    if new is None:
+        return dotted
+    warn_renamed(f"vehicle parameter {dotted!r}", repr(new), stacklevel=4)
+    return new
+
+
+def _renamed_in_layout(data: dict[str, Any]) -> dict[str, Any]:
+    """Return the TOML layout with the old spellings of :data:`RENAMED_PARAMETERS` renamed."""
+    out = dict(data)
+    for old in RENAMED_PARAMETERS:
+        group, key = old.split(".")
+        section = out.get(group)
+        if isinstance(section, dict) and key in section:
+            section = dict(section)
+            section[_current_name(old).split(".")[1]] = section.pop(key)
+            out[group] = section
+    return out
 
 
 def _check_name(dotted: str) -> None:

@@ -43,6 +43,7 @@ from typing import Any
 
 import numpy as np
 
+from hev_gym.components.vehicle import VehicleDesign, load_vehicle
 from hev_gym.design.evaluate import (
     UNBUILDABLE,
     check_chassis,
@@ -52,7 +53,6 @@ from hev_gym.design.evaluate import (
     make_policy,
 )
 from hev_gym.design.space import DesignSpace
-from hev_gym.components.vehicle import VehicleDesign, load_vehicle
 
 SIGMA0 = 0.3
 """Initial CMA-ES step size σ0 in the normalised space [0, 1]^d."""
@@ -618,9 +618,9 @@ def _write_progress(space, history, gens, reason, out: Path, alpha) -> dict[str,
 
 
 def _best_lap_figures(design, alpha, chassis, policy, track, seed, out: Path) -> list[Path]:
-    from hev_gym.envs.evaluate import run_episode
     from hev_gym.analysis.plots import lap_figures
     from hev_gym.analysis.report import write_run_record
+    from hev_gym.envs.evaluate import run_episode
 
     env = make_lap_env(design, alpha, chassis, track)
     try:

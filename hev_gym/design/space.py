@@ -25,8 +25,8 @@ from typing import Any
 
 import numpy as np
 
-from hev_gym.core.checks import require_int, require_range, unknown_name_error
 from hev_gym.components.vehicle import VehicleDesign, load_vehicle
+from hev_gym.core.checks import require_int, require_range, unknown_name_error
 
 N_GEARS = 6
 RATIO_FIRST = "gearbox.ratio_1"

@@ -16,23 +16,23 @@ import numpy as np
 from gymnasium import spaces
 from numpy.typing import ArrayLike
 
-from hev_gym.sim.chassis.longitudinal import LongitudinalChassisDesign
+from hev_gym.components.vehicle import Vehicle, VehicleDesign, load_vehicle
 from hev_gym.core.checks import unknown_name_error
 from hev_gym.core.constants import GASOLINE_LHV_J_KG
-from hev_gym.sim.cycle_driver import CycleFollowerDesign
-from hev_gym.sim.cycles import DriveCycle, load_cycle
 from hev_gym.envs.lifecycle import STEP_AFTER_END, STEP_BEFORE_RESET, ResetNeeded, copyable_state
 from hev_gym.envs.observations import POWERTRAIN_OBS_NAMES
 from hev_gym.kernels import cycle as kc
 from hev_gym.kernels.jit import FixedTypes
-from hev_gym.kernels.tables import powertrain_tables
 from hev_gym.kernels.objective import (
     failure_objective,
     fuel_L_per_100km,
     soc_corrected_fuel_kg,
 )
+from hev_gym.kernels.tables import powertrain_tables
+from hev_gym.sim.chassis.longitudinal import LongitudinalChassisDesign
+from hev_gym.sim.cycle_driver import CycleFollowerDesign
+from hev_gym.sim.cycles import DriveCycle, load_cycle
 from hev_gym.sim.powertrain import LOSS_NAMES
-from hev_gym.components.vehicle import Vehicle, VehicleDesign, load_vehicle
 
 CONTROL_MODES = ("split", "driver", "full")
 OBJECTIVES = ("charge_sustaining", "soc_corrected", "thesis")
@@ -389,7 +389,7 @@ class CycleBatch:
         out = np.empty((self.n, self.obs_scale.size), dtype=np.float32)
         _observe_rows(
             self.tables, self.cycle_tables, self.S, self.preview, self.obs_scale, self.dt_s,
-            float(self.vehicle.engine.max_speed_rad_s), WINDING_LIMIT_C, MAGNET_LIMIT_C, out,
+            float(self.vehicle.ice.max_speed_rad_s), WINDING_LIMIT_C, MAGNET_LIMIT_C, out,
         )
         return out
 
@@ -539,7 +539,7 @@ class HEVCycleEnv(gym.Env):
     | soc, soc_error (SOC − SOCref) | - |
     | throttle_pedal, brake_pedal (last applied) | - |
     | gear | gear ÷ 6 |
-    | engine_speed_frac | ωt ÷ 6000 rpm |
+    | ice_speed_frac | ωt ÷ 6000 rpm |
     | thermal_max_kNm, electric_max_kNm (Ct,Max, Ce,Max now, at the axle) | kN·m |
     | winding_frac, magnet_frac | Tw ÷ 500 °C, TPM ÷ 200 °C |
     | cycle_progress | t ÷ T |

@@ -10,10 +10,10 @@ import numpy as np
 from gymnasium import spaces
 from numpy.typing import ArrayLike
 
-from hev_gym.sim.chassis.base import make_chassis
+from hev_gym.components.driver import PedalController, SteeringController
+from hev_gym.components.vehicle import VehicleDesign, load_vehicle
 from hev_gym.core.checks import unknown_name_error
 from hev_gym.core.constants import GASOLINE_LHV_J_KG, GRAVITY_M_S2, RAD_S_TO_RPM
-from hev_gym.components.driver import PedalController, SteeringController
 from hev_gym.envs.lifecycle import STEP_AFTER_END, STEP_BEFORE_RESET, ResetNeeded, copyable_state
 from hev_gym.envs.observations import POWERTRAIN_OBS_NAMES
 from hev_gym.envs.render import CAMERAS as RENDER_CAMERAS
@@ -22,6 +22,7 @@ from hev_gym.kernels import lap as kl
 from hev_gym.kernels.driveline import driveline_tables
 from hev_gym.kernels.driver import DriverTables, join_driver_tables
 from hev_gym.kernels.jit import FixedTypes
+from hev_gym.kernels.objective import FO_SCALE_S_PER_SQRT_J, failure_objective, lap_objective
 from hev_gym.kernels.powertrain import (
     F_ENGINE_SPEED,
     F_ENGINE_TORQUE,
@@ -38,10 +39,9 @@ from hev_gym.kernels.powertrain import (
     P_GEAR,
     P_SOC,
 )
-from hev_gym.kernels.objective import FO_SCALE_S_PER_SQRT_J, failure_objective, lap_objective
+from hev_gym.sim.chassis.base import make_chassis
 from hev_gym.sim.powertrain import LOSS_NAMES, FlowRow, Powertrain
 from hev_gym.sim.tracks import Track, load_track
-from hev_gym.components.vehicle import VehicleDesign, load_vehicle
 
 CONTROL_MODES = ("split", "driver", "full")
 CHASSIS_KINDS = ("mujoco", "point")
@@ -792,7 +792,7 @@ class HEVLapEnv(gym.Env):
         _observe(self._pt_tables, self.track.tables, self._lap_tables, self._lap,
                  self.powertrain.state.values, self._flows, self._has_flows, self._readout,
                  _LOOK_AHEAD, self.aecms_soc_ref(),
-                 float(self.vehicle.engine.max_speed_rad_s), _OBS_SCALE, out)
+                 float(self.vehicle.ice.max_speed_rad_s), _OBS_SCALE, out)
         return out
 
     def _info(self, terms: dict[str, float]) -> dict[str, Any]:

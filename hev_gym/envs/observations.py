@@ -6,7 +6,7 @@ POWERTRAIN_OBS_NAMES = (
     "throttle_pedal",
     "brake_pedal",
     "gear",
-    "engine_speed_frac",
+    "ice_speed_frac",
     "thermal_max_kNm",
     "electric_max_kNm",
     "winding_frac",

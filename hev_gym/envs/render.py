@@ -223,7 +223,7 @@ def hud_values(env: HEVLapEnv) -> Any:
 
     scale = getattr(env, "_hud_scale", None)
     if scale is None:
-        scale = (env.vehicle.engine.summary()["max_power_kW"], env.vehicle.motor.max_power_W / 1e3)
+        scale = (env.vehicle.ice.summary()["max_power_kW"], env.vehicle.etm.max_power_W / 1e3)
         env._hud_scale = scale
     info = env._info({})
     lap_len = env.track.length_m

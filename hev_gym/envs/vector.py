@@ -17,6 +17,7 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 from numpy.typing import ArrayLike
 
+from hev_gym.components.vehicle import VehicleDesign, load_vehicle
 from hev_gym.envs.cycle import (
     CycleBatch,
     check_action,
@@ -25,7 +26,6 @@ from hev_gym.envs.cycle import (
     validate_kwargs,
 )
 from hev_gym.envs.lifecycle import STEP_BEFORE_RESET, ResetNeeded, copyable_state
-from hev_gym.components.vehicle import VehicleDesign, load_vehicle
 
 __all__ = ["HEVCycleVectorEnv"]
 

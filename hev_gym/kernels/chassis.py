@@ -223,11 +223,11 @@ class PointTables(NamedTuple):
     """Add-on pitch moment per vx² [N·s²], −xL·kl,add (nose-down > 0 here)."""
     rolling_radius_front_m: float
     rolling_radius_rear_m: float
-    axle_inertia_front_kg_m2: float
-    axle_inertia_rear_kg_m2: float
+    axle_inertia_front_kgm2: float
+    axle_inertia_rear_kgm2: float
     half_track_front_m: float
     half_track_rear_m: float
-    yaw_inertia_per_kg_m2: float
+    yaw_inertia_per_kgm2: float
     """Iz/m = kz² [m²]: Iz follows the mass."""
 
 
@@ -334,7 +334,7 @@ def point_step(pt: PointTables, state: np.ndarray, drive_Nm: np.ndarray, brake_N
     dt = pt.physics_dt_s
     m = mass_kg
     inv_m = 1.0 / m
-    inv_iz = 1.0 / (pt.yaw_inertia_per_kg_m2 * m)
+    inv_iz = 1.0 / (pt.yaw_inertia_per_kgm2 * m)
     mg = m * pt.gravity_m_s2
     inv_l = pt.inv_wheelbase_per_m
     b, c, h = pt.cg_to_front_m, pt.cg_to_rear_m, pt.cg_height_m
@@ -343,7 +343,7 @@ def point_step(pt: PointTables, state: np.ndarray, drive_Nm: np.ndarray, brake_N
     delta = 0.5 * (steer_left_rad + steer_right_rad)
     cd, sd = math.cos(delta), math.sin(delta)
     re_f, re_r = pt.rolling_radius_front_m, pt.rolling_radius_rear_m
-    j_f, j_r = pt.axle_inertia_front_kg_m2, pt.axle_inertia_rear_kg_m2
+    j_f, j_r = pt.axle_inertia_front_kgm2, pt.axle_inertia_rear_kgm2
     td_fl, td_fr, td_rl, td_rr = drive_Nm[0], drive_Nm[1], drive_Nm[2], drive_Nm[3]
     tb_fl, tb_fr, tb_rl, tb_rr = brake_Nm[0], brake_Nm[1], brake_Nm[2], brake_Nm[3]
     # left/right differences (torque vectoring, ESP braking) -> yaw moment
@@ -471,7 +471,7 @@ class MujocoTables(NamedTuple):
     wheel_radius_m: float
     slip_speed_floor_m_s: float
     rolling_resistance: float
-    wheel_inertia_kg_m2: np.ndarray
+    wheel_inertia_kgm2: np.ndarray
     """(4,) spin inertia per wheel [kg·m²] (the implicit spin step)."""
     drag_N_s2_m2: float
     side_N_s2_m2: float
@@ -495,9 +495,9 @@ class MujocoTables(NamedTuple):
     """(3,) the sprung body's centre of mass in its frame [m] (where xfrc_applied acts)."""
     steer_dof: np.ndarray
     """(2,) qvel index of the front knuckles' steer joints (int64)."""
-    susp_damping_N_s_m: np.ndarray
+    susp_damping_Ns_m: np.ndarray
     """(4,) the suspension joints' damping [N·s/m] (MuJoCo integrates it implicitly)."""
-    steer_damping_Nm_s_rad: float
+    steer_damping_Nms_rad: float
     """The steering servos' velocity gain kv [N·m·s/rad] (implicit, like the damping)."""
 
 
@@ -638,7 +638,7 @@ def mujoco_forces(mt: MujocoTables, qpos: np.ndarray, qvel: np.ndarray, drive_Nm
                                              True, True)
         # linearly implicit spin with the Coulomb brake + rolling resistance (9)
         kx = (dfx * re / vden) if dfx > 0.0 else 0.0
-        jp = mt.wheel_inertia_kg_m2[i] + dt * re * kx
+        jp = mt.wheel_inertia_kgm2[i] + dt * re * kx
         td = drive_Nm[i]
         cap = brake_Nm[i] + rolling_resistance(phi, fz) * re
         tr = -jp * w / dt - (td - re * fx0)
@@ -763,7 +763,7 @@ def mujoco_audit_power(mt: MujocoTables, q0: np.ndarray, v0: np.ndarray, v1: np.
         cy = h * owx
         friction = (drive_Nm[i] - qfrc[dof]) * spin  # −Cr·ω̄
         if stick[i]:
-            friction += 0.5 * mt.wheel_inertia_kg_m2[i] * v1[dof] * v1[dof] * inv_dt
+            friction += 0.5 * mt.wheel_inertia_kgm2[i] * v1[dof] * v1[dof] * inv_dt
         re = min(max(h, 0.5 * radius), radius)
         cap = brake_Nm[i] + rolling_resistance(mt.rolling_resistance, fz) * re
         share = brake_Nm[i] / cap if cap > 0.0 else 0.0
@@ -792,9 +792,9 @@ def mujoco_audit_power(mt: MujocoTables, q0: np.ndarray, v0: np.ndarray, v1: np.
     out[4] -= xfrc[row, 5] * wz
     for i in range(4):
         k = mt.susp_dof[i]
-        out[7] += mt.susp_damping_N_s_m[i] * v1[k] * vbar[k]
+        out[7] += mt.susp_damping_Ns_m[i] * v1[k] * vbar[k]
         out[8] -= qfrc[k] * vbar[k]
-    kv = mt.steer_damping_Nm_s_rad
+    kv = mt.steer_damping_Nms_rad
     for i in range(2):
         k = mt.steer_dof[i]
         out[9] += kv * (v1[k] - v0[k]) * vbar[k]

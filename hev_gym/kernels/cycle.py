@@ -40,11 +40,11 @@ from hev_gym.kernels.jit import jit, parallel_jit, prange
 from hev_gym.kernels.objective import lap_objective
 
 if TYPE_CHECKING:
+    from hev_gym.components.vehicle import Vehicle
+    from hev_gym.kernels.tables import PowertrainTables
     from hev_gym.sim.chassis.longitudinal import LongitudinalChassis
     from hev_gym.sim.cycle_driver import CycleFollower
     from hev_gym.sim.cycles import DriveCycle
-    from hev_gym.kernels.tables import PowertrainTables
-    from hev_gym.components.vehicle import Vehicle
 
 STATE_FIELDS = (
     "sub_steps",
@@ -251,9 +251,9 @@ def predicted_wheel_speed(ct: CycleTables, S: np.ndarray, c: int, dt: float) -> 
 def store_limits(pt: PowertrainTables, ct: CycleTables, S: np.ndarray, c: int, dt: float) -> None:
     """Store the path limits at car c's state for its coming sub-step (S_CT_MAX..S_CE_MIN)."""
     lim = pk.path_limits(pt, int(S[c, S_GEAR]), predicted_wheel_speed(ct, S, c, dt), S[c, S_SOC], dt)
-    S[c, S_CT_MAX] = lim[0]
-    S[c, S_CE_MAX] = lim[1]
-    S[c, S_CE_MIN] = lim[2]
+    S[c, S_CT_MAX] = lim.thermal_max_Nm
+    S[c, S_CE_MAX] = lim.electric_max_Nm
+    S[c, S_CE_MIN] = lim.electric_min_Nm
 
 
 # --------------------------------------------------------------------------- one car
@@ -299,7 +299,7 @@ def _sub_step(
     mass = mass_kg(ct, S[c, S_FUEL_USED])
     if follow:
         pedal, integral = follower_pedal(
-            ct, v, S[c, S_T], S[c, S_INTEGRAL], mass, S[c, S_ME], lim[0] + lim[1], dt
+            ct, v, S[c, S_T], S[c, S_INTEGRAL], mass, S[c, S_ME], lim.thermal_max_Nm + lim.electric_max_Nm, dt
         )
         S[c, S_INTEGRAL] = integral
     else:

@@ -71,10 +71,10 @@ def stage_transitions(
                 kb = brake_pedal[t, m]
                 braking = kb > 0.0
                 lim = pk.path_limits(tb, g, w, soc, dt)
-                ct_max = lim[0]
-                ce_max = lim[1]
-                ce_min = lim[2]
-                available = lim[6]
+                ct_max = lim.thermal_max_Nm
+                ce_max = lim.electric_max_Nm
+                ce_min = lim.electric_min_Nm
+                available = lim.engine_available
                 full = ct_max + ce_max
                 full = full if full > 1e-9 else 1e-9
                 dem_dec = demand_Nm[t, m]

@@ -43,14 +43,14 @@ SPLIT_OPEN, SPLIT_LSD, SPLIT_VECTORING = range(len(SPLIT_MODES))
 class DrivelineTables(NamedTuple):
     """The constants of the ESP (§7.5) and the differential split (§14) (units in names)."""
 
-    # ESP (§7.5): BrakeDesign esp_* fields and the wheels' own brake torques
+    # ESP (§7.5): BrakesDesign esp_* fields and the wheels' own brake torques
     esp_enabled: float
     """1.0 when the ESP may brake single wheels, 0.0 when it is off."""
     esp_yaw_threshold_rad_s: float
     """Dead band, absolute part [rad/s]."""
     esp_relative_threshold: float
     """Dead band, relative part [-] of |Ẏr,want|."""
-    esp_gain_Nm_s_rad: float
+    esp_gain_Nms_rad: float
     """Wheel torque per rad/s of yaw-rate error beyond the band [N·m·s/rad]."""
     esp_min_speed_m_s: float
     """Below this |vx| the ESP stays off [m/s]."""
@@ -90,7 +90,7 @@ def driveline_tables_of(brakes: Brakes | None, differential: Differential | None
             "esp_enabled": 1.0 if b.esp_enabled else 0.0,
             "esp_yaw_threshold_rad_s": float(b.esp_yaw_threshold_rad_s),
             "esp_relative_threshold": float(b.esp_relative_threshold),
-            "esp_gain_Nm_s_rad": float(b.esp_gain_Nm_s_rad),
+            "esp_gain_Nms_rad": float(b.esp_gain_Nms_rad),
             "esp_min_speed_m_s": float(b.esp_min_speed_m_s),
             "esp_cap_front_Nm": float(min(b.esp_max_torque_Nm, brakes.max_front_per_wheel_Nm)),
             "esp_cap_rear_Nm": float(min(b.esp_max_torque_Nm, 0.5 * brakes.max_rear_axle_Nm)),
@@ -177,7 +177,7 @@ def esp_wheel_brake_torques(dl: DrivelineTables, desired_yaw_rate: float, yaw_ra
     turn = _sign(desired_yaw_rate if desired_yaw_rate != 0.0 else yaw_rate)
     oversteer = err * turn > 0.0
     brake_left = err < 0.0
-    torque = dl.esp_gain_Nm_s_rad * excess  # excess > 0 here
+    torque = dl.esp_gain_Nms_rad * excess  # excess > 0 here
     if oversteer:
         cap = dl.esp_cap_front_Nm
         torque = torque if torque <= cap else cap

@@ -26,6 +26,7 @@ out); the envs call the kernels from their own compiled step loops.
 from __future__ import annotations
 
 import math
+from collections import namedtuple
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -312,15 +313,26 @@ def battery_current_limits_A(tb: PowertrainTables, soc: float, dt: float) -> tup
 
 # --------------------------------------------------------------------------- path limits
 
+PathLimits = namedtuple("PathLimits", (
+    "thermal_max_Nm", "electric_max_Nm", "electric_min_Nm", "shaft_speed_rad_s",
+    "engine_speed_rad_s", "gear_ratio", "engine_available", "gearbox_efficiency",
+    "engine_speed_index", "ice_speed_frac", "pack_ocv_V", "battery_discharge_max_W",
+    "battery_charge_max_W", "motor_max_torque_Nm", "motor_speed_index", "motor_speed_frac",
+    "cell_ocv_V",
+))
+"""What :func:`path_limits` returns: Ct,Max, Ce,Max, Ce,Min at the axle [N·m], ωsh, ωt
+[rad/s], ig, whether the engine can run, ηgb, the map cell of ωt (index, fraction), the pack
+OCV E (66) [V], the pack's largest discharge and charge powers [W], the motor's envelope
+torque at ωsh [N·m], the map cell of ωsh, the cell OCV Uc (64) [V]. A numba namedtuple: the
+kernels read it by name."""
+
 
 @jit
 def path_limits(
     tb: PowertrainTables, gear: int, wheel_speed_rad_s: float, soc: float, dt: float
-) -> tuple:
-    """Return the path limits at the axle [N·m] and what the step reuses from them.
-
-    ``(Ct,Max, Ce,Max, Ce,Min, ωsh, ωt, ig, available, ηgb, j_t, ty_t, E, P_dis,max,
-    P_chg,max, Ce,Max(ωsh), i_sh, tx_sh, Uc)``. Ct,Max by (7) with the full-load curve,
+) -> PathLimits:
+    """Return the path limits at the axle [N·m] and what the step reuses from them
+    (:data:`PathLimits`). Ct,Max by (7) with the full-load curve,
     zero when ig·ωsh is below idle or above the engine's maximum (the clutch would have
     to slip; the motor launches the car). Ce,Max / Ce,Min by (8) from the motor envelope,
     cut by the battery current limits (67) and the SOC window through the DC/DC
@@ -362,7 +374,7 @@ def path_limits(
     # (8) for traction; a negative motor torque is power flowing wheel -> motor
     ce_max = tb.path_gain * t_mot if t_mot >= 0 else tb.diff_ratio * t_mot / tb.diff_efficiency
     ce_min = tb.path_gain * t_gen if t_gen >= 0 else tb.diff_ratio * t_gen / tb.diff_efficiency
-    return (
+    return PathLimits(
         ct_max, ce_max, ce_min, w_sh, w_t, ig, available, eta_gb, j_t, ty_t, ocv,
         p_dis_max, p_chg_max, tmax_sh, i_sh, tx_sh, ocv_cell,
     )
@@ -493,7 +505,7 @@ def solve(
 
 @jit
 def solve_at_limits(
-    tb: PowertrainTables, limits: tuple, gear: int, wheel_speed_rad_s: float,
+    tb: PowertrainTables, limits: PathLimits, gear: int, wheel_speed_rad_s: float,
     throttle_pedal: float, brake_pedal: float, split: float, soc: float, dt: float,
     out: np.ndarray,
 ) -> None:
@@ -808,15 +820,7 @@ def shift_step(
 
 # --------------------------------------------------------------------------- batches
 
-LIMIT_FIELDS = (
-    "thermal_max_Nm",
-    "electric_max_Nm",
-    "electric_min_Nm",
-    "shaft_speed_rad_s",
-    "engine_speed_rad_s",
-    "gear_ratio",
-    "engine_available",
-)
+LIMIT_FIELDS = PathLimits._fields[:7]
 """Columns of :func:`path_limits_many`'s output (``engine_available`` 0/1)."""
 
 
@@ -829,13 +833,13 @@ def path_limits_many(
     of ``out`` (columns :data:`LIMIT_FIELDS`)."""
     for n in range(gear.shape[0]):
         lim = path_limits(tb, gear[n], wheel_speed_rad_s[n], soc[n], dt)
-        out[n, 0] = lim[0]
-        out[n, 1] = lim[1]
-        out[n, 2] = lim[2]
-        out[n, 3] = lim[3]
-        out[n, 4] = lim[4]
-        out[n, 5] = lim[5]
-        out[n, 6] = 1.0 if lim[6] else 0.0
+        out[n, 0] = lim.thermal_max_Nm
+        out[n, 1] = lim.electric_max_Nm
+        out[n, 2] = lim.electric_min_Nm
+        out[n, 3] = lim.shaft_speed_rad_s
+        out[n, 4] = lim.engine_speed_rad_s
+        out[n, 5] = lim.gear_ratio
+        out[n, 6] = 1.0 if lim.engine_available else 0.0
 
 
 @jit

@@ -126,9 +126,9 @@ def build_powertrain_tables(vehicle: Vehicle) -> PowertrainTables:
     eta_diff = float(d.differential.efficiency)
     gb = vehicle.gearbox
     gd = gb.design
-    eng = vehicle.engine
+    eng = vehicle.ice
     em = eng.map_tables()
-    mm = vehicle.motor.map_tables()
+    mm = vehicle.etm.map_tables()
     bat = vehicle.battery
     cell = bat.cell
     br = vehicle.brakes.design
@@ -161,9 +161,9 @@ def build_powertrain_tables(vehicle: Vehicle) -> PowertrainTables:
         brake_rear_axle_per_Pa=float(4.0 * br.pad_friction * br.rear_disc_radius_m * br.pad_area_m2),
         boost_efficiency=float(pe.boost_efficiency),
         buck_efficiency=float(pe.buck_efficiency),
-        vsi_efficiency=float(vehicle.motor.vsi_efficiency),
-        vsi_motoring_loss=float(1.0 / vehicle.motor.vsi_efficiency - 1.0),
-        vsi_generating_loss=float(1.0 - vehicle.motor.vsi_efficiency),
+        vsi_efficiency=float(vehicle.etm.vsi_efficiency),
+        vsi_motoring_loss=float(1.0 / vehicle.etm.vsi_efficiency - 1.0),
+        vsi_generating_loss=float(1.0 - vehicle.etm.vsi_efficiency),
         engine_throttle=_array(em["throttle"]),
         engine_speed_rad_s=_array(em["speed_rad_s"]),
         engine_torque_Nm=_array(em["torque_Nm"]),
@@ -177,8 +177,8 @@ def build_powertrain_tables(vehicle: Vehicle) -> PowertrainTables:
         motor_loss_W=_array(mm["total_loss_W"]),
         motor_winding_C=_array(mm["winding_C"]),
         motor_magnet_C=_array(mm["magnet_C"]),
-        motor_max_torque_Nm=float(vehicle.motor.max_torque_Nm),
-        motor_base_speed_rad_s=float(vehicle.motor.base_speed_rad_s),
+        motor_max_torque_Nm=float(vehicle.etm.max_torque_Nm),
+        motor_base_speed_rad_s=float(vehicle.etm.base_speed_rad_s),
         cell_u0_V=float(cell.open_circuit_voltage_V),
         cell_k0_V=float(cell.k0_V),
         cell_k1_V=float(cell.k1_V),

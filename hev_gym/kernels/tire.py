@@ -69,7 +69,7 @@ class TireTables(NamedTuple):
 
     radius_m: float
     radial_stiffness_N_m: float
-    radial_damping_N_s_m: float
+    radial_damping_Ns_m: float
     rolling_resistance: float
     road_friction: float
     max_model_load_N: float
@@ -270,7 +270,7 @@ def vertical_force(tt: TireTables, penetration_m: float, penetration_rate_m_s: f
     """Return Fvert = Kw,rad·pw + ϱw,rad·ṗw [N] (18), >= 0 and 0 when pw <= 0."""
     if not penetration_m > 0.0:
         return 0.0
-    f = tt.radial_stiffness_N_m * penetration_m + tt.radial_damping_N_s_m * penetration_rate_m_s
+    f = tt.radial_stiffness_N_m * penetration_m + tt.radial_damping_Ns_m * penetration_rate_m_s
     return f if f > 0.0 else 0.0
 
 
@@ -335,7 +335,7 @@ def tire_tables(design: Any) -> TireTables:
     tt = TireTables(
         radius_m=float(design.radius_m),
         radial_stiffness_N_m=float(design.radial_stiffness_N_m),
-        radial_damping_N_s_m=float(design.radial_damping_N_s_m),
+        radial_damping_Ns_m=float(design.radial_damping_Ns_m),
         rolling_resistance=float(design.rolling_resistance),
         road_friction=mu,
         max_model_load_N=max_load,

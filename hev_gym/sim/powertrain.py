@@ -19,16 +19,17 @@ fuel, gear and its shift timer, A-ECMS equivalence factor, the audit's energies)
 from __future__ import annotations
 
 import math
+from collections import namedtuple
 from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike
 
+from hev_gym.components.vehicle import Vehicle
 from hev_gym.kernels import powertrain as pk
 from hev_gym.kernels.driveline import broadcast_flat
 from hev_gym.kernels.jit import FixedTypes
 from hev_gym.kernels.tables import CLUTCH_EFFICIENCY, powertrain_tables
-from hev_gym.components.vehicle import Vehicle
 
 __all__ = [
     "CLUTCH_EFFICIENCY",
@@ -128,15 +129,21 @@ def _gears(gear: np.ndarray) -> np.ndarray:
     return g.astype(np.int64)
 
 
+PathLimitArrays = namedtuple("PathLimitArrays", pk.LIMIT_FIELDS)
+"""What :func:`path_limits` returns, one array per field of
+:data:`hev_gym.kernels.powertrain.LIMIT_FIELDS` (``engine_available`` boolean)."""
+
+
 def path_limits(
     vehicle: Vehicle,
     gear: ArrayLike,
     wheel_speed_rad_s: ArrayLike,
     soc: ArrayLike,
     dt_s: float,
-) -> tuple[np.ndarray, ...]:
-    """Return (Ct,Max, Ce,Max, Ce,Min) at the axle [N·m], ωsh, ωt [rad/s], ig and whether
-    the engine can run (:func:`hev_gym.kernels.powertrain.path_limits`), broadcast."""
+) -> PathLimitArrays:
+    """Return the path limits (:data:`PathLimitArrays`: Ct,Max, Ce,Max, Ce,Min at the axle
+    [N·m], ωsh, ωt [rad/s], ig and whether the engine can run;
+    :func:`hev_gym.kernels.powertrain.path_limits`), broadcast."""
     _check_dt(dt_s)
     shape, (g, w, soc_) = _flat_inputs(("gear", "wheel_speed_rad_s", "soc"),
                                        (gear, wheel_speed_rad_s, soc))
@@ -144,7 +151,7 @@ def path_limits(
     pk.path_limits_many(powertrain_tables(vehicle), _gears(g), w, soc_, float(dt_s), out)
     cols = [out[:, j].reshape(shape) for j in range(out.shape[1])]
     cols[6] = cols[6] > 0.0
-    return tuple(cols)
+    return PathLimitArrays(*cols)
 
 
 def solve(

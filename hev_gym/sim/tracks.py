@@ -657,8 +657,8 @@ def _parse_track_text(text: str, origin: str, default_name: str) -> Track:
 def _load_random(spec: str) -> Track:
     """Return ``make_track`` for a ``random:SEED[:LENGTH_M]`` spec."""
     parts = spec.split(":")
-    usage = f"bad procedural track {spec!r}: use 'random:SEED' or 'random:SEED:LENGTH_M' " \
-            f"with SEED a whole number ≥ 0 and LENGTH_M in [{TRACK_LENGTH_RANGE_M[0]:g}, " \
+    usage = f"bad procedural track {spec!r}: use 'random:SEED' or 'random:SEED:LENGTH_M' "\
+            f"with SEED a whole number ≥ 0 and LENGTH_M in [{TRACK_LENGTH_RANGE_M[0]:g}, "\
             f"{TRACK_LENGTH_RANGE_M[1]:g}] m"
     if len(parts) not in (2, 3):
         raise ValueError(usage)

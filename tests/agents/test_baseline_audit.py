@@ -9,13 +9,13 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-
 from hev_gym.agents.aecms import AECMSPolicy
 from hev_gym.agents.dp import DPPolicy, solve_dp
 from hev_gym.agents.ecms import ECMSPolicy
 from hev_gym.agents.rule_based import RuleBasedPolicy
-from hev_gym.sim.cycles import load_cycle
+
 from hev_gym.envs.cycle import HEVCycleEnv
+from hev_gym.sim.cycles import load_cycle
 
 OPENING_S = 200.0
 LOSSES = ("loss_friction_brakes_J", "loss_rolling_J", "loss_drag_J", "loss_ice_J", "loss_etm_J")

@@ -6,7 +6,6 @@ import itertools
 
 import numpy as np
 import pytest
-
 from hev_gym.agents.aecms import AECMSPolicy
 from hev_gym.agents.dp import (
     INFEASIBLE_COST_KG,
@@ -19,6 +18,7 @@ from hev_gym.agents.dp import (
 )
 from hev_gym.agents.ecms import ECMSPolicy, tune_ecms
 from hev_gym.agents.rule_based import RuleBasedPolicy
+
 from hev_gym.envs.cycle import HEVCycleEnv
 from hev_gym.envs.evaluate import run_episode
 

@@ -5,11 +5,16 @@ from __future__ import annotations
 import gymnasium as gym
 import numpy as np
 import pytest
+from hev_gym.agents.aecms import AECMSPolicy
+from hev_gym.agents.ecms import (
+    ECMSPolicy,
+    split_inputs,
+    tune_ecms_for_task,
+    tune_equivalence_factor,
+)
+from hev_gym.agents.rule_based import RuleBasedPolicy, best_bsfc_torque_line
 
 import hev_gym  # noqa: F401
-from hev_gym.agents.aecms import AECMSPolicy
-from hev_gym.agents.ecms import ECMSPolicy, split_inputs, tune_ecms_for_task, tune_equivalence_factor
-from hev_gym.agents.rule_based import RuleBasedPolicy, best_bsfc_torque_line
 from hev_gym.envs.evaluate import run_episode
 
 
@@ -91,6 +96,6 @@ def test_rule_based_is_electric_at_low_demand_and_charges_when_low():
 
 def test_best_bsfc_line_is_inside_the_full_load_curve():
     env = make()
-    eng = env.unwrapped.vehicle.engine
+    eng = env.unwrapped.vehicle.ice
     w, t = best_bsfc_torque_line(eng)
     assert np.all(t > 0) and np.all(t <= eng.max_torque_Nm(w) + 1e-9)

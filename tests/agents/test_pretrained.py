@@ -9,9 +9,9 @@ from pathlib import Path
 import gymnasium as gym
 import numpy as np
 import pytest
+from hev_gym.agents.sb3 import NormalizedPolicy, load_model
 
 import hev_gym  # noqa: F401 - registers the env ids
-from hev_gym.agents.sb3 import NormalizedPolicy, load_model
 from hev_gym.envs.evaluate import run_episode
 
 PRETRAINED = Path(__file__).resolve().parents[2] / "agents" / "pretrained"

@@ -8,8 +8,6 @@ import json
 import gymnasium as gym
 import numpy as np
 import pytest
-
-import hev_gym  # noqa: F401 - registers the env ids
 from hev_gym.agents.aecms import AECMSPolicy
 from hev_gym.agents.sb3 import NormalizedPolicy, load_model
 from hev_gym.agents.training import (
@@ -19,8 +17,10 @@ from hev_gym.agents.training import (
     parse_env_kwargs,
     train,
 )
-from hev_gym.envs.vector import HEVCycleVectorEnv
+
+import hev_gym  # noqa: F401 - registers the env ids
 from hev_gym.envs.evaluate import evaluate_policy_seeds, run_episode
+from hev_gym.envs.vector import HEVCycleVectorEnv
 
 T_S = np.arange(0.0, 21.0)
 V_M_S = np.clip(np.minimum(T_S, 20.0 - T_S), 0.0, None) * 1.2
@@ -257,9 +257,8 @@ def test_an_action_scale_is_folded_into_the_saved_policy(tmp_path):
     """``action_scale=k``: the env gets clip(k·a); the saved PPO has k folded into its mean
     layer and σ, so the loaded model acts as the scaled policy the training evaluated (the
     card's evaluation is reproduced by plain loading), and the live folding is exact."""
-    from stable_baselines3 import PPO
-
     from hev_gym.agents.training import fold_action_scale
+    from stable_baselines3 import PPO
 
     card = train("HEVCycle-v0", "ppo", timesteps=64, n_envs=2, seed=0, out=tmp_path,
                  env_kwargs=CYCLE_KW, progress=False, name="scaled", hyperparameters=SMALL_HP["ppo"],

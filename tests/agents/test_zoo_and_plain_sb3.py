@@ -12,9 +12,9 @@ import gymnasium as gym
 import numpy as np
 import pytest
 import yaml
+from hev_gym.agents.sb3 import load_model, vecnormalize_path
 
 import hev_gym  # noqa: F401 - registers the env ids
-from hev_gym.agents.sb3 import load_model, vecnormalize_path
 from hev_gym.envs.evaluate import run_episode
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -72,10 +72,9 @@ def test_plain_sb3_reproduces_the_shipped_cycle_agents_return():
 
 
 def test_the_documented_adapter_trains_sb3_on_the_batched_vector_env():
+    from hev_gym.agents.training import BatchedVecEnv
     from stable_baselines3 import PPO
     from stable_baselines3.common.vec_env import VecMonitor, VecNormalize
-
-    from hev_gym.agents.training import BatchedVecEnv
 
     v = gym.make_vec("HEVCycle-v0", num_envs=32, vectorization_mode="vector_entry_point",
                      autoreset_mode="SameStep", cycle="UDDS")

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import pytest
 
-from hev_gym.sim.chassis import ChassisOptions, ChassisSetup, make_chassis
 from hev_gym.components.vehicle import load_vehicle
+from hev_gym.sim.chassis import ChassisOptions, ChassisSetup, make_chassis
 
 KINDS = ("point", "mujoco")
 

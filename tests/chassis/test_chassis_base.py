@@ -7,6 +7,8 @@ import math
 import numpy as np
 import pytest
 
+from hev_gym.components.vehicle import REFERENCE_CHASSIS_MASS_KG
+from hev_gym.core.constants import GRAVITY_M_S2
 from hev_gym.sim.chassis import (
     CHASSIS_KINDS,
     ChassisOptions,
@@ -16,8 +18,6 @@ from hev_gym.sim.chassis import (
     driveline_inertia_from_90,
     make_chassis,
 )
-from hev_gym.core.constants import GRAVITY_M_S2
-from hev_gym.components.vehicle import REFERENCE_CHASSIS_MASS_KG
 
 # --------------------------------------------------------------------------- command
 
@@ -58,14 +58,14 @@ def test_wheel_command_rejects_bad_values(kwargs, field):
         ("physics_dt_s", 0.0),
         ("physics_dt_s", 0.02),
         ("physics_dt_s", math.nan),
-        ("driveline_inertia_kg_m2", -1.0),
-        ("driveline_inertia_kg_m2", 1e3),
+        ("driveline_inertia_kgm2", -1.0),
+        ("driveline_inertia_kgm2", 1e3),
         ("slip_speed_floor_m_s", 0.0),
         ("slip_speed_floor_m_s", 10.0),
         ("hub_mass_kg", -1.0),
         ("suspension_travel_m", 0.0),
         ("steer_stiffness_Nm_rad", 0.0),
-        ("steer_damping_Nm_s_rad", -1.0),
+        ("steer_damping_Nms_rad", -1.0),
         ("roll_gyration_fraction", 0.0),
         ("pitch_to_yaw_inertia", 5.0),
     ],
@@ -77,7 +77,7 @@ def test_options_reject_every_bad_value(field, value):
 
 def test_options_defaults_are_valid():
     o = ChassisOptions()
-    assert o.physics_dt_s is None and o.driveline_inertia_kg_m2 is None
+    assert o.physics_dt_s is None and o.driveline_inertia_kgm2 is None
 
 
 # --------------------------------------------------------------------------- setup
@@ -92,8 +92,8 @@ def test_suspension_scaling_17(vehicle, setup):
         (d.suspension_stiffness_front_N_m * scale,) * 2 + (d.suspension_stiffness_rear_N_m * scale,) * 2)
     assert setup.antiroll_front_Nm_rad == pytest.approx(d.antiroll_front_Nm_rad * scale)
     assert setup.antiroll_rear_Nm_rad == pytest.approx(d.antiroll_rear_Nm_rad * scale)
-    assert setup.suspension_damping_N_s_m[0] == pytest.approx(
-        d.suspension_damping_front_N_s_m * math.sqrt(scale))
+    assert setup.suspension_damping_Ns_m[0] == pytest.approx(
+        d.suspension_damping_front_Ns_m * math.sqrt(scale))
 
 
 def test_driveline_inertia_default_is_90_in_third_gear(vehicle, setup):
@@ -102,16 +102,16 @@ def test_driveline_inertia_default_is_90_in_third_gear(vehicle, setup):
     expected = 0.5 * 0.0025 * (d.differential.ratio * d.gearbox.ratios[2]) ** 2 * vehicle.mass_kg * re**2
     assert driveline_inertia_from_90(vehicle.mass_kg, d.differential.ratio, d.gearbox.ratios[2],
                                      re) == pytest.approx(expected, rel=1e-12)
-    rim = d.tire.rim_tire_inertia_kg_m2
-    assert setup.wheel_inertia_kg_m2[2] == pytest.approx(rim + d.brakes.inertia_rear_kg_m2 + expected)
-    assert setup.wheel_inertia_kg_m2[0] == pytest.approx(rim + d.brakes.inertia_front_kg_m2)
+    rim = d.tire.rim_tire_inertia_kgm2
+    assert setup.wheel_inertia_kgm2[2] == pytest.approx(rim + d.brakes.inertia_rear_kgm2 + expected)
+    assert setup.wheel_inertia_kgm2[0] == pytest.approx(rim + d.brakes.inertia_front_kgm2)
 
 
 def test_driveline_inertia_override(vehicle):
-    s = ChassisSetup.from_vehicle(vehicle, ChassisOptions(driveline_inertia_kg_m2=2.0))
+    s = ChassisSetup.from_vehicle(vehicle, ChassisOptions(driveline_inertia_kgm2=2.0))
     d = vehicle.design
-    assert s.wheel_inertia_kg_m2[3] == pytest.approx(
-        d.tire.rim_tire_inertia_kg_m2 + d.brakes.inertia_rear_kg_m2 + 2.0)
+    assert s.wheel_inertia_kgm2[3] == pytest.approx(
+        d.tire.rim_tire_inertia_kgm2 + d.brakes.inertia_rear_kgm2 + 2.0)
 
 
 def test_static_axle_loads_sum_to_weight(setup):
@@ -123,12 +123,12 @@ def test_static_axle_loads_sum_to_weight(setup):
 @pytest.mark.parametrize(
     "kwargs, field",
     [({"total_mass_kg": 10.0}, "total_mass_kg"), ({"suspension_scale": 0.0}, "suspension_scale"),
-     ({"driveline_inertia_kg_m2": -1.0}, "driveline_inertia_kg_m2")],
+     ({"driveline_inertia_kgm2": -1.0}, "driveline_inertia_kgm2")],
 )
 def test_setup_from_parts_rejects_bad_values(vehicle, kwargs, field):
     d = vehicle.design
     base = dict(chassis=d.chassis, tire=vehicle.tire, aero=vehicle.aero, brakes=d.brakes,
-                total_mass_kg=1500.0, suspension_scale=1.25, driveline_inertia_kg_m2=1.0)
+                total_mass_kg=1500.0, suspension_scale=1.25, driveline_inertia_kgm2=1.0)
     with pytest.raises(ValueError, match=field):
         ChassisSetup.from_parts(**{**base, **kwargs})
 

@@ -12,8 +12,8 @@ import math
 import numpy as np
 import pytest
 
-from hev_gym.sim.chassis import WheelCommand, make_chassis
 from hev_gym.core.constants import GRAVITY_M_S2
+from hev_gym.sim.chassis import WheelCommand, make_chassis
 
 KINDS = ("point", "mujoco")
 TOL = {"point": 0.005, "mujoco": 0.01}
@@ -29,7 +29,7 @@ def _road_load_ode(setup, v0, torque_per_wheel_Nm, t_end, dt=1e-3, stop=False):
     """Return (v, x) after t_end of the 1-D model (torques > 0 drive, < 0 brake)."""
     re = _rolling_radii(setup)
     m = setup.total_mass_kg
-    m_eff = m + sum(j / r**2 for j, r in zip(setup.wheel_inertia_kg_m2, re, strict=True))
+    m_eff = m + sum(j / r**2 for j, r in zip(setup.wheel_inertia_kgm2, re, strict=True))
     aero = setup.aero
     kd = float(aero.drag_N_s2_m2)
     kl = float(aero.body_lift_N_s2_m2 + aero.addon_lift_N_s2_m2)

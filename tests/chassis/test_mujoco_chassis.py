@@ -9,10 +9,10 @@ import mujoco
 import numpy as np
 import pytest
 
-from hev_gym.sim.chassis import ChassisOptions, ChassisSetup, WheelCommand, make_chassis
-from hev_gym.sim.chassis.mujoco_chassis import MujocoChassis
 from hev_gym.core.constants import GRAVITY_M_S2
 from hev_gym.kernels import chassis as kc
+from hev_gym.sim.chassis import ChassisOptions, ChassisSetup, WheelCommand, make_chassis
+from hev_gym.sim.chassis.mujoco_chassis import MujocoChassis
 
 
 @pytest.fixture
@@ -34,7 +34,7 @@ def test_model_flags_masses_and_inertias(mj, vehicle):
         dof = m.jnt_dofadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, f"spin_{name}")]
         body = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, f"wheel_{name}")
         assert m.dof_armature[dof] + m.body_inertia[body][1] == pytest.approx(
-            s.wheel_inertia_kg_m2[i])
+            s.wheel_inertia_kgm2[i])
     # the car's CG is the chassis body origin, at height h
     d = mj.data
     mj.reset()
@@ -51,7 +51,7 @@ def test_suspension_stiffness_is_scaled_by_17(vehicle):
     for mass in (1500.0, 1950.0):
         setup = ChassisSetup.from_parts(
             chassis=d.chassis, tire=vehicle.tire, aero=vehicle.aero, brakes=d.brakes,
-            total_mass_kg=mass, suspension_scale=mass / 1200.0, driveline_inertia_kg_m2=5.0)
+            total_mass_kg=mass, suspension_scale=mass / 1200.0, driveline_inertia_kgm2=5.0)
         c = MujocoChassis(setup)
         k = []
         for name in ("FL", "FR", "RL", "RR"):

@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from hev_gym.sim.chassis import WheelCommand, make_chassis
 from hev_gym.core.constants import GRAVITY_M_S2
 from hev_gym.kernels import chassis as kc
+from hev_gym.sim.chassis import WheelCommand, make_chassis
 
 
 @pytest.fixture
@@ -65,7 +65,7 @@ def test_step_tyre_equals_combined_forces(pt, setup, vehicle):
     side = float(setup.aero.forces(vx, vy)[1])
     ay = (fy[0] + fy[1] - side) / setup.total_mass_kg
     assert (s.vy_m_s - vy) / dt + r * vx == pytest.approx(ay, rel=5e-4)
-    yaw_acc = (setup.cg_to_front_m * fy[0] - setup.cg_to_rear_m * fy[1]) / setup.yaw_inertia_kg_m2
+    yaw_acc = (setup.cg_to_front_m * fy[0] - setup.cg_to_rear_m * fy[1]) / setup.yaw_inertia_kgm2
     assert (s.yaw_rate_rad_s - r) / dt == pytest.approx(yaw_acc, rel=5e-4)
 
 

@@ -7,10 +7,10 @@ import mujoco
 import numpy as np
 import pytest
 
+from hev_gym.envs.render import CAMERAS as ENV_CAMERAS
 from hev_gym.sim.chassis import make_chassis
 from hev_gym.sim.chassis.model import build_mjcf
 from hev_gym.sim.chassis.scene import CAMERAS, _slab, scene_mjcf
-from hev_gym.envs.render import CAMERAS as ENV_CAMERAS
 from hev_gym.sim.tracks import load_track
 
 
@@ -65,7 +65,7 @@ def test_the_scene_has_the_physics_models_bodies_and_joints_and_spokes_on_each_w
     assert (scene_model.nq, scene_model.nv, scene_model.nbody, scene_model.njnt) == (
         phys.nq, phys.nv, phys.nbody, phys.njnt)
     for i in range(phys.nbody):
-        assert mujoco.mj_id2name(scene_model, mujoco.mjtObj.mjOBJ_BODY, i) == \
+        assert mujoco.mj_id2name(scene_model, mujoco.mjtObj.mjOBJ_BODY, i) ==\
             mujoco.mj_id2name(phys, mujoco.mjtObj.mjOBJ_BODY, i)
     np.testing.assert_array_equal(scene_model.body_mass, phys.body_mass)
     wheel = mujoco.mj_name2id(scene_model, mujoco.mjtObj.mjOBJ_BODY, "wheel_FL")

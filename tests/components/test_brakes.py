@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from hev_gym.components.brakes import WHEEL_ORDER, BrakeDesign
+from hev_gym.components.brakes import WHEEL_ORDER, BrakesDesign
 
-BR = BrakeDesign().build()
+BR = BrakesDesign().build()
 ESP = BR.esp
 
 
@@ -30,7 +30,7 @@ BAD_VALUES = [
     ("esp_yaw_threshold_rad_s", -0.01),
     ("esp_relative_threshold", -0.1),
     ("esp_relative_threshold", 1.5),
-    ("esp_gain_Nm_s_rad", -1.0),
+    ("esp_gain_Nms_rad", -1.0),
     ("esp_max_torque_Nm", -10.0),
     ("esp_min_speed_m_s", -1.0),
     ("esp_min_speed_m_s", float("inf")),
@@ -40,7 +40,7 @@ BAD_VALUES = [
 @pytest.mark.parametrize(("field", "value"), BAD_VALUES)
 def test_bad_design_value_raises_naming_the_field(field, value):
     with pytest.raises(ValueError, match=f"brakes.{field}"):
-        BrakeDesign(**{field: value})
+        BrakesDesign(**{field: value})
 
 
 # --------------------------------------------------------------------------- (25)-(28)
@@ -63,7 +63,7 @@ def test_torque_is_linear_in_pedal_and_pedal_is_clipped():
 
 
 def test_black_box_pad_friction_scales_torque():
-    front, _ = BrakeDesign(pad_friction=0.46).build().torques_Nm(1.0)
+    front, _ = BrakesDesign(pad_friction=0.46).build().torques_Nm(1.0)
     assert front == pytest.approx(3200.0 * 0.46 / 0.40)
 
 
@@ -94,13 +94,13 @@ def test_regen_blend_conserves_demand_and_handles_no_regen():
 
 
 def test_masses_and_inertias_30_31():
-    d = BrakeDesign()
+    d = BrakesDesign()
     assert d.rear_disc_radius_m == pytest.approx(0.1)
     assert d.mass_front_kg == pytest.approx(5 + 1.6 + 7.0 * 0.2)
     assert d.mass_rear_kg == pytest.approx(5 + 1.6 + 7.0 * 0.1)
     assert d.total_mass_kg == pytest.approx(2 * (8.0 + 7.3))
-    assert d.inertia_front_kg_m2 == pytest.approx(8.0 * 0.2**2)
-    assert d.inertia_rear_kg_m2 == pytest.approx(7.3 * 0.1**2)
+    assert d.inertia_front_kgm2 == pytest.approx(8.0 * 0.2**2)
+    assert d.inertia_rear_kgm2 == pytest.approx(7.3 * 0.1**2)
 
 
 def test_friction_power_is_heat():
@@ -173,7 +173,7 @@ def test_esp_dead_band_speed_and_switch():
     assert not active and np.all(torques == 0.0)
     torques, active = ESP.wheel_brake_torques(0.3, 0.7, 4.0)  # below 5 m/s
     assert not active and np.all(torques == 0.0)
-    off = BrakeDesign(esp_enabled=False).build().esp
+    off = BrakesDesign(esp_enabled=False).build().esp
     torques, active = off.wheel_brake_torques(0.3, 0.7, 20.0)
     assert not active and np.all(torques == 0.0)
 
@@ -185,7 +185,7 @@ def test_esp_torque_is_proportional_and_capped():
     torques, _ = ESP.wheel_brake_torques(0.3, 3.0, 20.0)
     assert torques.max() == pytest.approx(1500.0)
     # rear single-wheel cap is that wheel's full-pressure torque (1600 N·m)
-    strong = BrakeDesign(esp_max_torque_Nm=5000.0).build().esp
+    strong = BrakesDesign(esp_max_torque_Nm=5000.0).build().esp
     torques, _ = strong.wheel_brake_torques(0.3, -3.0, 20.0)
     assert wheel(torques) == "rear_left" and torques.max() == pytest.approx(1600.0)
 
@@ -231,7 +231,7 @@ def test_esp_kernel_reproduces_the_reference():
     np.testing.assert_allclose(want, WANT, rtol=1e-13, atol=0.0)
     vx, delta = np.array(YAW_CASES).T
     np.testing.assert_allclose(ESP.desired_yaw_rate(vx, delta, L, WV), WANT, rtol=1e-13, atol=0.0)
-    strong = BrakeDesign(esp_max_torque_Nm=5000.0).build().esp
+    strong = BrakesDesign(esp_max_torque_Nm=5000.0).build().esp
     for esp, expected in ((ESP, ESP_DEFAULT), (strong, ESP_STRONG)):
         rows = [kernel.esp_wheel_brake_torques(esp.tables, *c) for c in ESP_CASES]
         assert [r[4] for r in rows] == [e[4] for e in expected]
@@ -245,8 +245,8 @@ def test_esp_kernel_reproduces_the_reference():
 def test_esp_tables_are_the_design_and_the_wheel_caps():
     t = ESP.tables
     # the tables carry the design's numbers unchanged: bit identity is the point here
-    assert t.esp_enabled == 1.0 and t.esp_gain_Nm_s_rad == 2000.0
+    assert t.esp_enabled == 1.0 and t.esp_gain_Nms_rad == 2000.0
     assert t.esp_cap_front_Nm == min(1500.0, BR.max_front_per_wheel_Nm)
     assert t.esp_cap_rear_Nm == min(1500.0, 0.5 * BR.max_rear_axle_Nm)
     assert np.isnan(t.split_mode)  # the differential's half is not the brakes'
-    assert BrakeDesign(esp_enabled=False).build().esp.tables.esp_enabled == 0.0
+    assert BrakesDesign(esp_enabled=False).build().esp.tables.esp_enabled == 0.0

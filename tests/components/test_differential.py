@@ -217,14 +217,14 @@ def test_split_tables_follow_the_mode():
     for mode in DIFFERENTIAL_MODES:
         t = build(mode).tables
         assert kernel.SPLIT_MODES[int(t.split_mode)] == mode
-        assert np.isnan(t.esp_gain_Nm_s_rad)  # the brakes' half is not the differential's
+        assert np.isnan(t.esp_gain_Nms_rad)  # the brakes' half is not the differential's
     t = build("lsd", lsd_transfer=0.1, lsd_smoothing_rad_s=2.0).tables
     assert (t.lsd_transfer, t.lsd_smoothing_rad_s) == (0.1, 2.0)
 
 
 def test_driveline_tables_of_a_vehicle_join_brakes_and_differential():
-    from hev_gym.kernels.driveline import DrivelineTables, driveline_tables
     from hev_gym.components.vehicle import load_vehicle
+    from hev_gym.kernels.driveline import DrivelineTables, driveline_tables
 
     vehicle = load_vehicle("thesis_neutral").build()
     t = driveline_tables(vehicle)

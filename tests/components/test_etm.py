@@ -12,7 +12,7 @@ from hev_gym.components import etm
 from hev_gym.components.etm import (
     AIR_GAP_M,
     CURRENT_DENSITY_LIMIT_A_M2,
-    MotorDesign,
+    ETMDesign,
     copper_resistivity_ohm_m,
     magnet_flux_density_T,
 )
@@ -21,7 +21,7 @@ from hev_gym.core.constants import AMBIENT_C, RPM_TO_RAD_S
 
 @pytest.fixture(scope="module")
 def motor():
-    return MotorDesign().build()
+    return ETMDesign().build()
 
 
 def _envelope_grid(m, n_speed=25, n_frac=21, min_speed_fraction=0.02):
@@ -62,35 +62,35 @@ BAD_VALUES = [
 @pytest.mark.parametrize(("field", "value"), BAD_VALUES)
 def test_every_bad_value_raises_naming_the_field(field, value):
     with pytest.raises(ValueError, match=f"etm.{field}"):
-        MotorDesign(**{field: value})
+        ETMDesign(**{field: value})
 
 
 def test_outer_radius_error_states_the_bore_bound():
     with pytest.raises(ValueError, match=r"etm\.outer_stator_radius_m.*0\.092"):
-        MotorDesign(outer_stator_radius_m=0.09)
+        ETMDesign(outer_stator_radius_m=0.09)
 
 
 def test_wire_section_error_states_the_largest_section():
-    largest = MotorDesign().max_wire_section_mm2
+    largest = ETMDesign().max_wire_section_mm2
     with pytest.raises(ValueError, match=rf"etm\.wire_section_mm2.*{largest:g} mm2"):
-        MotorDesign(wire_section_mm2=largest * 1.001)
+        ETMDesign(wire_section_mm2=largest * 1.001)
 
 
 def test_largest_wire_section_gives_one_turn():
-    d0 = MotorDesign()
-    assert MotorDesign(wire_section_mm2=d0.max_wire_section_mm2).turns_per_coil == 1
+    d0 = ETMDesign()
+    assert ETMDesign(wire_section_mm2=d0.max_wire_section_mm2).turns_per_coil == 1
 
 
 def test_pole_pairs_float_is_normalised_to_int():
-    d = MotorDesign(pole_pairs=4.0)
+    d = ETMDesign(pole_pairs=4.0)
     assert d.pole_pairs == 4 and isinstance(d.pole_pairs, int)
-    assert d == MotorDesign() and hash(d) == hash(MotorDesign())
+    assert d == ETMDesign() and hash(d) == hash(ETMDesign())
 
 
 def test_numeric_fields_are_normalised_to_float():
-    d = MotorDesign(rotor_length_m="0.4", wire_section_mm2=12)
+    d = ETMDesign(rotor_length_m="0.4", wire_section_mm2=12)
     assert isinstance(d.rotor_length_m, float) and isinstance(d.wire_section_mm2, float)
-    assert d == MotorDesign()
+    assert d == ETMDesign()
 
 
 @pytest.mark.parametrize(
@@ -102,12 +102,12 @@ def test_numeric_fields_are_normalised_to_float():
 )
 def test_bad_build_arguments(kwargs, name):
     with pytest.raises(ValueError, match=name):
-        MotorDesign().build(**kwargs)
+        ETMDesign().build(**kwargs)
 
 
 def test_design_that_overheats_at_the_current_limit_is_refused():
     # p = 1 with huge slots: ~24 kW of copper loss at 5 A/mm2, the magnets demagnetise
-    d = MotorDesign(
+    d = ETMDesign(
         pole_pairs=1,
         inner_rotor_radius_m=0.086,
         magnet_thickness_m=0.05,
@@ -122,7 +122,7 @@ def test_design_that_overheats_at_the_current_limit_is_refused():
 
 
 def test_geometry_matches_hand_calculation_133_134():
-    d = MotorDesign()
+    d = ETMDesign()
     ror = 0.06 + 0.03
     ris = ror + 0.002
     lt = 5.0 / 7.0 * (0.16 - ris)
@@ -145,7 +145,7 @@ def test_geometry_matches_hand_calculation_133_134():
 
 
 def test_chord_is_al_kashi_and_coil_width_132():
-    d = MotorDesign()
+    d = ETMDesign()
     rms = d.yoke_inner_radius_m
     # √(2R²(1 - cos θ)) = 2R·sin(θ/2)
     assert d.coil_width_m == pytest.approx(2 * rms * math.sin(math.pi / 3))
@@ -154,19 +154,19 @@ def test_chord_is_al_kashi_and_coil_width_132():
 
 @pytest.mark.parametrize("p", [1, 2, 4, 8, 16])
 def test_slot_count_and_coils_scale_with_pole_pairs(p):
-    d = MotorDesign(pole_pairs=p, outer_stator_radius_m=0.2, wire_section_mm2=1.0)
+    d = ETMDesign(pole_pairs=p, outer_stator_radius_m=0.2, wire_section_mm2=1.0)
     assert d.n_slots == 12 * p
     assert d.n_coils == 6 * p
     assert d.turns_per_coil == math.floor(0.75 * d.slot_area_m2 / 1e-6 * (1 + 1e-9))
 
 
 def test_turns_fall_as_the_wire_thickens():
-    turns = [MotorDesign(wire_section_mm2=s).turns_per_coil for s in (3.0, 6.0, 12.0, 24.0)]
+    turns = [ETMDesign(wire_section_mm2=s).turns_per_coil for s in (3.0, 6.0, 12.0, 24.0)]
     assert turns == sorted(turns, reverse=True) and turns[0] > turns[-1]
 
 
 def test_mass_58_matches_hand_calculation():
-    d = MotorDesign()
+    d = ETMDesign()
     v_cu = 2 * 23 * (d.coil_width_m + 0.4) * 12e-6 * 24
     v_sfe = math.pi * (0.16**2 - 0.092**2) * 0.4 - v_cu
     v_rfe = math.pi * (0.06**2 - 0.03**2) * 0.4
@@ -177,16 +177,16 @@ def test_mass_58_matches_hand_calculation():
 
 
 def test_magnet_surface_is_the_pole_arc_at_the_rotor_face_142():
-    d = MotorDesign()
+    d = ETMDesign()
     assert d.magnet_surface_m2 == pytest.approx(2 * math.pi * 0.09 / 8 * 0.4)
 
 
 def test_rated_inductance_is_dimensionally_consistent_137():
-    d = MotorDesign()
+    d = ETMDesign()
     expected = 23**2 * 4e-7 * math.pi * d.coil_width_m * 0.4 / AIR_GAP_M
     assert d.rated_inductance_H == pytest.approx(expected)
     # doubling the turns at the same coil area quadruples L
-    thin = MotorDesign(wire_section_mm2=6.0)
+    thin = ETMDesign(wire_section_mm2=6.0)
     assert thin.rated_inductance_H / d.rated_inductance_H == pytest.approx(
         (thin.turns_per_coil / 23) ** 2
     )
@@ -234,7 +234,7 @@ def test_envelope_constant_torque_then_constant_power(motor):
 
 
 def test_base_speed_is_a_third_of_top_speed_50():
-    m = MotorDesign().build(max_shaft_speed_rad_s=6000 * RPM_TO_RAD_S / 0.95)
+    m = ETMDesign().build(max_shaft_speed_rad_s=6000 * RPM_TO_RAD_S / 0.95)
     assert m.base_speed_rad_s == pytest.approx(6000 * RPM_TO_RAD_S / 0.95 / 3)
     assert m.summary()["base_speed_rpm"] == pytest.approx(6000 / 0.95 / 3)
 
@@ -429,21 +429,21 @@ def test_summary_keys_and_types(motor):
 
 
 def test_attributes(motor):
-    assert motor.design == MotorDesign()
+    assert motor.design == ETMDesign()
     assert motor.turns_per_coil == 23 and motor.n_coils == 24
-    assert motor.mass_kg == pytest.approx(MotorDesign().mass_kg)
+    assert motor.mass_kg == pytest.approx(ETMDesign().mass_kg)
     assert motor.bus_voltage_V == 600.0
     assert motor.max_speed_rad_s == pytest.approx(7500 * RPM_TO_RAD_S)
 
 
 def test_build_is_cached():
-    assert MotorDesign().build() is MotorDesign().build()
-    assert MotorDesign().build(bus_voltage_V=570.0) is not MotorDesign().build()
+    assert ETMDesign().build() is ETMDesign().build()
+    assert ETMDesign().build(bus_voltage_V=570.0) is not ETMDesign().build()
 
 
 def test_bus_voltage_changes_current_not_power():
-    a = MotorDesign().build(bus_voltage_V=600.0)
-    b = MotorDesign().build(bus_voltage_V=400.0)
+    a = ETMDesign().build(bus_voltage_V=600.0)
+    b = ETMDesign().build(bus_voltage_V=400.0)
     assert b.rated_bus_power_W == pytest.approx(a.rated_bus_power_W)
     assert b.rated_bus_current_A == pytest.approx(a.rated_bus_current_A * 1.5)
 
@@ -478,9 +478,9 @@ def test_torque_beyond_the_envelope_reads_the_edge(motor):
 
 def test_other_designs_build_and_stay_finite():
     for d in (
-        MotorDesign(inner_rotor_radius_m=0.073, outer_stator_radius_m=0.183, wire_section_mm2=7.45),
-        MotorDesign(inner_rotor_radius_m=0.034, outer_stator_radius_m=0.151, wire_section_mm2=16.7),
-        MotorDesign(pole_pairs=8, outer_stator_radius_m=0.2, wire_section_mm2=4.0),
+        ETMDesign(inner_rotor_radius_m=0.073, outer_stator_radius_m=0.183, wire_section_mm2=7.45),
+        ETMDesign(inner_rotor_radius_m=0.034, outer_stator_radius_m=0.151, wire_section_mm2=16.7),
+        ETMDesign(pole_pairs=8, outer_stator_radius_m=0.2, wire_section_mm2=4.0),
     ):
         m = d.build()
         t, w = _envelope_grid(m, 15, 11)

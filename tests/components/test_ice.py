@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from hev_gym.components import ice
-from hev_gym.components.ice import T8_ENGINE, EngineDesign
+from hev_gym.components.ice import T8_ENGINE, ICEDesign
 from hev_gym.core.constants import GASOLINE_LHV_J_KG, RPM_TO_RAD_S
 
 
@@ -32,13 +32,13 @@ def engine():
 )
 def test_t10_cylinder_count_at_bin_edges(cc, n_cyl):
     # T10: half-open bins [a, b[ as printed, the last one [6.5, 8.2] closed
-    assert EngineDesign(displacement_cc=cc).n_cylinders == n_cyl
+    assert ICEDesign(displacement_cc=cc).n_cylinders == n_cyl
 
 
 def test_cylinders_override_and_t8_conflict():
     # T8 lists 4 cylinders for 2513 cc although T10 gives 5 for [2.2, 2.6[ l
-    assert EngineDesign().n_cylinders == 5
-    assert EngineDesign(cylinders=4).n_cylinders == 4
+    assert ICEDesign().n_cylinders == 5
+    assert ICEDesign(cylinders=4).n_cylinders == 4
     assert T8_ENGINE.n_cylinders == 4
 
 
@@ -64,7 +64,7 @@ def test_t8_bore_stroke_and_cylinder_volume():
 )
 def test_mass_eq84(cc, mass_kg):
     # (84) mice = 80.30 + Vcc,tot[m³]·28.69e3; the thesis pie charts round Vcc,tot
-    assert EngineDesign(displacement_cc=cc).mass_kg == pytest.approx(mass_kg, rel=2e-4)
+    assert ICEDesign(displacement_cc=cc).mass_kg == pytest.approx(mass_kg, rel=2e-4)
 
 
 BAD_VALUES = [
@@ -89,14 +89,14 @@ BAD_VALUES = [
 )
 def test_every_bad_design_value_raises_naming_the_field(field, value):
     with pytest.raises(ValueError, match=field):
-        EngineDesign(**{field: value})
+        ICEDesign(**{field: value})
 
 
 def test_combustion_must_end_before_exhaust_opens():
     # 20° + 6000 rpm·2 ms (72°) = 92° > θe,o = 90°
     with pytest.raises(ValueError, match="ignition_deg"):
-        EngineDesign(ignition_deg=20.0, exhaust_open_deg=90.0)
-    EngineDesign(ignition_deg=10.0, exhaust_open_deg=90.0)  # 82° < 90°: fine
+        ICEDesign(ignition_deg=20.0, exhaust_open_deg=90.0)
+    ICEDesign(ignition_deg=10.0, exhaust_open_deg=90.0)  # 82° < 90°: fine
 
 
 @pytest.mark.parametrize("kwargs", [dict(n_throttle=1), dict(n_speed=1), dict(n_throttle=2.5)])
@@ -210,7 +210,7 @@ def test_isentropic_compression_without_combustion_or_wall_heat():
 
 def test_closed_phase_first_law():
     # Q − Qwall − W = ΔU over intake closure → exhaust opening (θe,o = 180°: W = Wm (79))
-    d = EngineDesign(cylinders=4, exhaust_open_deg=180.0)
+    d = ICEDesign(cylinders=4, exhaust_open_deg=180.0)
     res = ice.simulate_cycle(d, 1.0, 3000 * RPM_TO_RAD_S, record_trace=True)
     th, vol, p = res.trace_deg, res.trace_volume_m3, res.trace_pressure_Pa
     i0 = int(np.argmin(np.abs(th - d.intake_close_deg)))
@@ -373,7 +373,7 @@ def test_summary_keys_and_types(engine):
 
 def test_build_is_cached_and_pickles():
     a = T8_ENGINE.build()
-    assert EngineDesign(cylinders=4).build() is a  # equal frozen designs share the maps
+    assert ICEDesign(cylinders=4).build() is a  # equal frozen designs share the maps
     assert T8_ENGINE.build(n_throttle=5, n_speed=7) is not a
     b = pickle.loads(pickle.dumps(a))
     assert np.array_equal(b.torque_Nm(0.5, 300.0), a.torque_Nm(0.5, 300.0))
@@ -398,7 +398,7 @@ def test_simulate_cycle_rejects_bad_speed():
     ],
 )
 def test_design_space_corners_build_sound_maps(kwargs):
-    e = EngineDesign(**kwargs).build(n_throttle=6, n_speed=7)
+    e = ICEDesign(**kwargs).build(n_throttle=6, n_speed=7)
     m = e.maps
     assert m.n_cycles < ice.MAX_CYCLES
     assert np.all(np.isfinite(m.torque_Nm)) and np.all(np.isfinite(m.motoring_torque_Nm))

@@ -16,8 +16,8 @@ from pathlib import Path
 
 import numpy as np
 
-from hev_gym.sim.powertrain import LOSS_NAMES, aecms_split, solve
 from hev_gym.components.vehicle import load_vehicle
+from hev_gym.sim.powertrain import LOSS_NAMES, aecms_split, solve
 
 VEHICLES = ("thesis_neutral", "thesis_sport", "thesis_example")
 N_STATES = 300

@@ -7,6 +7,7 @@ import pickle
 
 import pytest
 
+from hev_gym.components.vehicle import VehicleDesign
 from hev_gym.design.evaluate import (
     RESULT_KEYS,
     SIMULATION_ERROR,
@@ -15,7 +16,6 @@ from hev_gym.design.evaluate import (
     unbuildable_objective,
 )
 from hev_gym.kernels.objective import failure_objective
-from hev_gym.components.vehicle import VehicleDesign
 
 BORE_BLOCKED = {"etm.outer_stator_radius_m": 0.12, "etm.inner_rotor_radius_m": 0.09}
 """Rir + ePM + eag = 0.09 + 0.03 + 0.002 ≥ Ros = 0.12: the ETM geometry check fails."""
@@ -74,9 +74,9 @@ def test_evaluate_candidate_is_a_picklable_function():
 
 
 def test_unbuildable_penalty_uses_the_envs_limits():
+    from hev_gym.components.vehicle import load_vehicle
     from hev_gym.core.constants import GASOLINE_LHV_J_KG
     from hev_gym.design.evaluate import LAP_TIME_LIMIT_S, make_lap_env
-    from hev_gym.components.vehicle import load_vehicle
 
     env = make_lap_env(load_vehicle("thesis_neutral"), 1.0, "point", "reference").unwrapped
     assert env.max_time_s == LAP_TIME_LIMIT_S

@@ -10,6 +10,7 @@ import sys
 import numpy as np
 import pytest
 
+from hev_gym.components.vehicle import load_vehicle
 from hev_gym.design.evaluate import evaluate_candidate
 from hev_gym.design.optimize import (
     OBJECTIVE_TOL,
@@ -22,7 +23,6 @@ from hev_gym.design.optimize import (
     optimize,
 )
 from hev_gym.design.space import DesignSpace
-from hev_gym.components.vehicle import load_vehicle
 
 PARAMS = ["gearbox.min_shift_rpm", "etm.wire_section_mm2"]
 """A two-parameter space that changes the gear schedule and the motor (maps are rebuilt)."""

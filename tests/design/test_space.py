@@ -7,6 +7,7 @@ import math
 import numpy as np
 import pytest
 
+from hev_gym.components.vehicle import BUNDLED_VEHICLES, VehicleDesign, load_vehicle
 from hev_gym.design.space import (
     MIN_TOP_GEAR_RATIO,
     PARAMETERS,
@@ -18,7 +19,6 @@ from hev_gym.design.space import (
     compose_ratios,
     parameter_table,
 )
-from hev_gym.components.vehicle import BUNDLED_VEHICLES, VehicleDesign, load_vehicle
 
 SPEC_NAMES = [  # SPEC §2.12, the canonical names of the thesis's optimisation parameters
     "driver.ka_per_s", "driver.kmax", "driver.ksecu", "driver.kturn_m", "driver.kv_per_s",

@@ -10,16 +10,16 @@ import gymnasium as gym
 import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env as gym_check_env
+from hev_gym.agents.aecms import AECMSPolicy
 
 import hev_gym  # noqa: F401 - registers the env ids
-from hev_gym.agents.aecms import AECMSPolicy
+from hev_gym.components.vehicle import load_vehicle
+from hev_gym.core.constants import GRAVITY_M_S2
+from hev_gym.envs.cycle import BASE_OBS_NAMES, HEVCycleEnv, cycle_result_row
 from hev_gym.sim import cycles
 from hev_gym.sim.chassis.longitudinal import LongitudinalChassisDesign
-from hev_gym.core.constants import GRAVITY_M_S2
 from hev_gym.sim.cycle_driver import CycleFollowerDesign
 from hev_gym.sim.cycles import MissingCycleDependencyError
-from hev_gym.envs.cycle import BASE_OBS_NAMES, HEVCycleEnv, cycle_result_row
-from hev_gym.components.vehicle import load_vehicle
 
 T_60 = np.arange(0.0, 61.0)
 V_60 = np.interp(T_60, [0, 5, 20, 35, 45, 55, 60], [0, 0, 15, 15, 8, 0, 0])

@@ -10,13 +10,13 @@ import gymnasium as gym
 import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env as gym_check_env
+from hev_gym.agents.aecms import AECMSPolicy
 
 import hev_gym  # noqa: F401 - registers the env ids
 import hev_gym.envs.lap as lap_module
-from hev_gym.agents.aecms import AECMSPolicy
+from hev_gym.components.vehicle import BUNDLED_VEHICLES
 from hev_gym.envs.evaluate import run_episode
 from hev_gym.kernels.objective import FO_SCALE_S_PER_SQRT_J
-from hev_gym.components.vehicle import BUNDLED_VEHICLES
 
 
 def make(**kw):

@@ -10,15 +10,15 @@ import gymnasium as gym
 import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env as gym_check_env
-
-import hev_gym  # noqa: F401 - registers the env ids
 from hev_gym.agents.aecms import AECMSPolicy
 from hev_gym.agents.constant import SWEEP, ConstantSplitPolicy
 from hev_gym.agents.dp import DPPolicy, solve_lap_dp
+
+import hev_gym  # noqa: F401 - registers the env ids
+from hev_gym.components.vehicle import load_vehicle
 from hev_gym.core.constants import GASOLINE_LHV_J_KG
 from hev_gym.envs import lap as lap_module
 from hev_gym.envs.evaluate import run_episode
-from hev_gym.components.vehicle import load_vehicle
 
 
 def episode_return(env, policy) -> tuple[float, dict]:

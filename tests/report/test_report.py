@@ -8,8 +8,8 @@ import re
 import pytest
 from conftest import COMPARE_POLICIES, LAP_POLICIES
 
-from hev_gym.apps.cli import main
 from hev_gym.analysis.report import build_report
+from hev_gym.apps.cli import main
 
 
 def test_the_commands_write_their_records_and_the_report_beside_their_figures(runs):

@@ -17,14 +17,14 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from hev_gym.components.etm import MotorDesign
+from hev_gym.components.etm import ETMDesign
 from hev_gym.components.power_electronics import PowerElectronicsDesign
 from hev_gym.core.constants import RPM_TO_RAD_S
 
 
 @pytest.fixture(scope="module")
 def t4():
-    return MotorDesign().build(max_shaft_speed_rad_s=7500 * RPM_TO_RAD_S, bus_voltage_V=600.0)
+    return ETMDesign().build(max_shaft_speed_rad_s=7500 * RPM_TO_RAD_S, bus_voltage_V=600.0)
 
 
 def test_t4_turns_per_coil_is_23(t4):
@@ -64,10 +64,10 @@ def test_t4_bus_to_shaft_power_ratio(t4):
 def test_torque_scales_between_thesis_designs_like_the_thesis(t4):
     # T15/T16 (eco: Rir 73 mm, Ros 183 mm, SCu 7.45 mm², 857.2 N·m) and T23/T24 (sport:
     # Rir 34 mm, Ros 151 mm, SCu 16.7 mm², 416.2 N·m) against T4's 595 N·m
-    eco = MotorDesign(
+    eco = ETMDesign(
         inner_rotor_radius_m=0.073, outer_stator_radius_m=0.183, wire_section_mm2=7.45
     )
-    sport = MotorDesign(
+    sport = ETMDesign(
         inner_rotor_radius_m=0.034, outer_stator_radius_m=0.151, wire_section_mm2=16.7
     )
     assert eco.build().max_torque_Nm / t4.max_torque_Nm == pytest.approx(857.2 / 595.0, rel=0.10)
@@ -132,7 +132,7 @@ def test_t4_rewound_for_the_bus_is_the_same_machine(t4):
 
 
 def test_rewound_keeps_the_copper():
-    d = MotorDesign()
+    d = ETMDesign()
     with pytest.raises(ValueError, match="turns_per_coil"):
         d.rewound(24)
     for n in (1, 5, 11, 23):

@@ -19,7 +19,7 @@ import numpy as np
 import pytest
 
 from hev_gym.components.etm import (
-    MotorDesign,
+    ETMDesign,
     _constants,  # the resistances the runtime network uses
     network_temperatures_C,
     winding_to_stator_resistance_K_W,
@@ -45,7 +45,7 @@ FULL_MODEL_REL = 0.10
 
 @pytest.fixture(scope="module")
 def design():
-    return MotorDesign()  # the T4 motor
+    return ETMDesign()  # the T4 motor
 
 
 def _winding_node_C(design, slot_reading: str) -> np.ndarray:

@@ -13,7 +13,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from hev_gym.components.ice import T8_ENGINE, EngineDesign
+from hev_gym.components.ice import T8_ENGINE, ICEDesign
 from hev_gym.core.constants import RPM_TO_RAD_S
 
 REL = 0.10
@@ -117,7 +117,9 @@ def test_max_power_fig51(summary, engine):
 
 def test_info_lists_the_full_load_curve(engine):
     """``hev-gym info --json``'s ``ice.full_load`` is the map's full-load curve, P = C·ω."""
-    from hev_gym.components.vehicle import load_vehicle  # the T8 engine's vehicle; the CLI prints its info()
+    from hev_gym.components.vehicle import (
+        load_vehicle,  # the T8 engine's vehicle; the CLI prints its info()
+    )
 
     curve = load_vehicle("thesis_example").build().info()["ice"]["full_load"]
     assert [p["rpm"] for p in curve] == pytest.approx(list(engine.maps.speed_rad_s / RPM_TO_RAD_S))
@@ -166,7 +168,7 @@ def test_volumetric_efficiency_falls_at_speed_fig41(engine):
 def test_other_thesis_engines(table, kwargs, power_kW, torque_Nm, power_rpm, torque_rpm):
     """T12, T15, T19, T23: full-load power and torque of the thesis's other engines (T10
     cylinder counts: 4, 1, 4, 6; T14 valve timings), within 10 % and 500 rpm."""
-    s = EngineDesign(**kwargs).build().summary()
+    s = ICEDesign(**kwargs).build().summary()
     assert s["max_power_kW"] == pytest.approx(power_kW, rel=REL), table
     assert s["max_torque_Nm"] == pytest.approx(torque_Nm, rel=REL), table
     if power_rpm is not None:

@@ -31,6 +31,7 @@ import numpy as np
 
 from hev_gym.core.checks import require_range, unknown_name_error
 from hev_gym.core.constants import GRAVITY_M_S2
+from hev_gym.core.deprecation import warn_renamed
 from hev_gym.kernels.chassis import ackermann_angles_rad as _ackermann
 
 WHEEL_ORDER = ("front_left", "front_right", "rear_left", "rear_right")
@@ -53,7 +54,7 @@ class ChassisOptions:
     Attributes:
         physics_dt_s: internal integration step [s]; ``None`` picks the kind's default
             (MuJoCo 2 ms, point 5 ms). ``step(dt_s)`` needs dt_s to be a multiple of it.
-        driveline_inertia_kg_m2: reflected motor/driveline inertia added to EACH driven
+        driveline_inertia_kgm2: reflected motor/driveline inertia added to EACH driven
             rear wheel [kg·m²]; ``None`` takes it from (90) in the 3rd gear (see
             :meth:`ChassisSetup.from_vehicle`).
         slip_speed_floor_m_s: v_reg [m/s], the low-speed regularisation of the slip ratio
@@ -68,7 +69,7 @@ class ChassisOptions:
             it is part of the chassis mass.
         suspension_travel_m: MuJoCo only — bump/rebound stop at ± this wheel travel [m]
             from the static position (joint limit; a typical 0.08-0.10 m).
-        steer_stiffness_Nm_rad, steer_damping_Nm_s_rad: MuJoCo only — gains of the
+        steer_stiffness_Nm_rad, steer_damping_Nms_rad: MuJoCo only — gains of the
             position servos that hold the front wheels at their Ackermann angles. The
             aligning torque is taken by the body (a rigid rack), so the servos only move
             the knuckle's inertia; the gains give a ~25 Hz servo at ζ ≈ 0.9.
@@ -80,12 +81,12 @@ class ChassisOptions:
     """
 
     physics_dt_s: float | None = None
-    driveline_inertia_kg_m2: float | None = None
+    driveline_inertia_kgm2: float | None = None
     slip_speed_floor_m_s: float = 1.0
     hub_mass_kg: float = 12.0
     suspension_travel_m: float = 0.10
     steer_stiffness_Nm_rad: float = 20000.0
-    steer_damping_Nm_s_rad: float = 200.0
+    steer_damping_Nms_rad: float = 200.0
     roll_gyration_fraction: float = 0.38
     pitch_to_yaw_inertia: float = 0.95
 
@@ -93,9 +94,9 @@ class ChassisOptions:
         if self.physics_dt_s is not None:
             require_range("chassis_options.physics_dt_s", self.physics_dt_s, 1e-4, 5e-3,
                           unit="s")
-        if self.driveline_inertia_kg_m2 is not None:
-            require_range("chassis_options.driveline_inertia_kg_m2",
-                          self.driveline_inertia_kg_m2, 0.0, 100.0, unit="kg·m²")
+        if self.driveline_inertia_kgm2 is not None:
+            require_range("chassis_options.driveline_inertia_kgm2",
+                          self.driveline_inertia_kgm2, 0.0, 100.0, unit="kg·m²")
         require_range("chassis_options.slip_speed_floor_m_s", self.slip_speed_floor_m_s,
                       0.05, 5.0, unit="m/s")
         require_range("chassis_options.hub_mass_kg", self.hub_mass_kg, 0.0, 100.0, unit="kg")
@@ -103,7 +104,7 @@ class ChassisOptions:
                       0.02, 0.3, unit="m")
         require_range("chassis_options.steer_stiffness_Nm_rad", self.steer_stiffness_Nm_rad,
                       0.0, 1e6, low_open=True, unit="N·m/rad")
-        require_range("chassis_options.steer_damping_Nm_s_rad", self.steer_damping_Nm_s_rad,
+        require_range("chassis_options.steer_damping_Nms_rad", self.steer_damping_Nms_rad,
                       0.0, 1e5, unit="N·m·s/rad")
         require_range("chassis_options.roll_gyration_fraction", self.roll_gyration_fraction,
                       0.1, 1.0)
@@ -145,15 +146,15 @@ class ChassisSetup:
         cg_to_rear_m: c [m], CG to rear axle; c/L is the static front share.
         track_front_m, track_rear_m: wv [m].
         cg_height_m: h [m].
-        yaw_inertia_kg_m2: Iz = m·kz² [kg·m²] of the whole car.
+        yaw_inertia_kgm2: Iz = m·kz² [kg·m²] of the whole car.
         wheel_radius_m: Rw [m], unloaded tyre radius.
-        radial_stiffness_N_m, radial_damping_N_s_m: Kw,rad, ϱw,rad of (18).
+        radial_stiffness_N_m, radial_damping_Ns_m: Kw,rad, ϱw,rad of (18).
         rolling_resistance: ϕ of (9).
-        wheel_inertia_kg_m2: (4,) spin inertia per wheel [kg·m²]: rim + tyre, brake (31),
+        wheel_inertia_kgm2: (4,) spin inertia per wheel [kg·m²]: rim + tyre, brake (31),
             and on the rear wheels the reflected driveline inertia.
-        rim_tire_inertia_kg_m2: the rim + tyre part of it [kg·m²].
+        rim_tire_inertia_kgm2: the rim + tyre part of it [kg·m²].
         tire_mass_kg, brake_mass_kg: (4,) unsprung masses per corner [kg] ((30) for brakes).
-        suspension_stiffness_N_m, suspension_damping_N_s_m: (4,) per corner, stiffness
+        suspension_stiffness_N_m, suspension_damping_Ns_m: (4,) per corner, stiffness
             scaled by (17) K = Kref·m/mref, damping by sqrt(m/mref) (constant damping ratio).
         antiroll_front_Nm_rad, antiroll_rear_Nm_rad: anti-roll bar rates scaled by (17).
         rack_limit_m: |Δrp| limit [m].
@@ -169,17 +170,17 @@ class ChassisSetup:
     track_front_m: float
     track_rear_m: float
     cg_height_m: float
-    yaw_inertia_kg_m2: float
+    yaw_inertia_kgm2: float
     wheel_radius_m: float
     radial_stiffness_N_m: float
-    radial_damping_N_s_m: float
+    radial_damping_Ns_m: float
     rolling_resistance: float
-    wheel_inertia_kg_m2: tuple[float, float, float, float]
-    rim_tire_inertia_kg_m2: float
+    wheel_inertia_kgm2: tuple[float, float, float, float]
+    rim_tire_inertia_kgm2: float
     tire_mass_kg: float
     brake_mass_kg: tuple[float, float, float, float]
     suspension_stiffness_N_m: tuple[float, float, float, float]
-    suspension_damping_N_s_m: tuple[float, float, float, float]
+    suspension_damping_Ns_m: tuple[float, float, float, float]
     antiroll_front_Nm_rad: float
     antiroll_rear_Nm_rad: float
     rack_limit_m: float
@@ -194,19 +195,19 @@ class ChassisSetup:
 
         The default reflected driveline inertia per rear wheel is (90) in the 3rd gear
         (``DRIVELINE_REFERENCE_GEAR``), a mid-range gear for the lap speeds of the thesis
-        track; ``options.driveline_inertia_kg_m2`` overrides it.
+        track; ``options.driveline_inertia_kgm2`` overrides it.
         """
         options = options or ChassisOptions()
         design = vehicle.design
         tire = vehicle.tire
         radius = _tire_value(tire, "radius_m", "radius_m")
         mass = float(vehicle.mass_kg)
-        if options.driveline_inertia_kg_m2 is None:
+        if options.driveline_inertia_kgm2 is None:
             gear_ratio = float(design.gearbox.ratios[DRIVELINE_REFERENCE_GEAR - 1])
             driveline = driveline_inertia_from_90(mass, float(design.differential.ratio),
                                                   gear_ratio, radius)
         else:
-            driveline = float(options.driveline_inertia_kg_m2)
+            driveline = float(options.driveline_inertia_kgm2)
         return cls.from_parts(
             chassis=design.chassis,
             tire=tire,
@@ -214,36 +215,36 @@ class ChassisSetup:
             brakes=design.brakes,
             total_mass_kg=mass,
             suspension_scale=float(vehicle.suspension_scale()),
-            driveline_inertia_kg_m2=driveline,
+            driveline_inertia_kgm2=driveline,
         )
 
     @classmethod
     def from_parts(cls, *, chassis: Any, tire: Any, aero: Any, brakes: Any,
                    total_mass_kg: float, suspension_scale: float,
-                   driveline_inertia_kg_m2: float) -> ChassisSetup:
+                   driveline_inertia_kgm2: float) -> ChassisSetup:
         """Return the setup from a ``ChassisDesign``, runtime tyre and aero, brake design.
 
         Args:
             chassis: the ``ChassisDesign`` (geometry, Kref of (17), rack).
-            tire: runtime ``Tire``; aero: runtime ``Aero``; brakes: ``BrakeDesign``.
+            tire: runtime ``Tire``; aero: runtime ``Aero``; brakes: ``BrakesDesign``.
             total_mass_kg: m [kg]; suspension_scale: m/mref of (17).
-            driveline_inertia_kg_m2: reflected inertia per rear wheel [kg·m²].
+            driveline_inertia_kgm2: reflected inertia per rear wheel [kg·m²].
         """
         require_range("chassis.total_mass_kg", total_mass_kg, 100.0, 10000.0, unit="kg")
         require_range("chassis.suspension_scale", suspension_scale, 0.05, 20.0)
-        require_range("chassis.driveline_inertia_kg_m2", driveline_inertia_kg_m2, 0.0, 100.0)
+        require_range("chassis.driveline_inertia_kgm2", driveline_inertia_kgm2, 0.0, 100.0)
         s = float(suspension_scale)
         wheelbase = float(chassis.wheelbase_m)
         cg_to_rear = float(chassis.front_weight_fraction) * wheelbase  # c/L = front share
         radius = _tire_value(tire, "radius_m", "radius_m")
-        rim_tire = _tire_value(tire, "inertia_kg_m2", "rim_tire_inertia_kg_m2")
-        j_front = rim_tire + float(brakes.inertia_front_kg_m2)  # (31)
-        j_rear = rim_tire + float(brakes.inertia_rear_kg_m2) + driveline_inertia_kg_m2
+        rim_tire = _tire_value(tire, "inertia_kgm2", "rim_tire_inertia_kgm2")
+        j_front = rim_tire + float(brakes.inertia_front_kgm2)  # (31)
+        j_rear = rim_tire + float(brakes.inertia_rear_kgm2) + driveline_inertia_kgm2
         k_f = float(chassis.suspension_stiffness_front_N_m) * s  # (17)
         k_r = float(chassis.suspension_stiffness_rear_N_m) * s  # (17)
         # damping: not in (17); scaled by sqrt(m/mref) to keep the damping ratio
-        c_f = float(chassis.suspension_damping_front_N_s_m) * math.sqrt(s)
-        c_r = float(chassis.suspension_damping_rear_N_s_m) * math.sqrt(s)
+        c_f = float(chassis.suspension_damping_front_Ns_m) * math.sqrt(s)
+        c_r = float(chassis.suspension_damping_rear_Ns_m) * math.sqrt(s)
         return cls(
             total_mass_kg=float(total_mass_kg),
             wheelbase_m=wheelbase,
@@ -252,17 +253,17 @@ class ChassisSetup:
             track_front_m=float(chassis.track_front_m),
             track_rear_m=float(chassis.track_rear_m),
             cg_height_m=float(chassis.cg_height_m),
-            yaw_inertia_kg_m2=float(total_mass_kg) * float(chassis.yaw_radius_of_gyration_m) ** 2,
+            yaw_inertia_kgm2=float(total_mass_kg) * float(chassis.yaw_radius_of_gyration_m) ** 2,
             wheel_radius_m=radius,
             radial_stiffness_N_m=float(tire.design.radial_stiffness_N_m),
-            radial_damping_N_s_m=float(tire.design.radial_damping_N_s_m),
+            radial_damping_Ns_m=float(tire.design.radial_damping_Ns_m),
             rolling_resistance=float(tire.design.rolling_resistance),
-            wheel_inertia_kg_m2=(j_front, j_front, j_rear, j_rear),
-            rim_tire_inertia_kg_m2=rim_tire,
+            wheel_inertia_kgm2=(j_front, j_front, j_rear, j_rear),
+            rim_tire_inertia_kgm2=rim_tire,
             tire_mass_kg=_tire_value(tire, "mass_kg", "mass_kg"),
             brake_mass_kg=(float(brakes.mass_front_kg),) * 2 + (float(brakes.mass_rear_kg),) * 2,
             suspension_stiffness_N_m=(k_f, k_f, k_r, k_r),
-            suspension_damping_N_s_m=(c_f, c_f, c_r, c_r),
+            suspension_damping_Ns_m=(c_f, c_f, c_r, c_r),
             antiroll_front_Nm_rad=float(chassis.antiroll_front_Nm_rad) * s,  # (17)
             antiroll_rear_Nm_rad=float(chassis.antiroll_rear_Nm_rad) * s,  # (17)
             rack_limit_m=float(chassis.rack_limit_m),
@@ -517,6 +518,14 @@ class Chassis(abc.ABC):
 # --------------------------------------------------------------------------- factory
 
 
+RENAMED_OPTIONS = {
+    "driveline_inertia_kg_m2": "driveline_inertia_kgm2",  # old spelling
+    "steer_damping_Nm_s_rad": "steer_damping_Nms_rad",  # old spelling
+}
+"""Chassis options renamed to the unit-suffix convention: {old: new}; :func:`make_chassis`
+takes the old spelling, with a ``DeprecationWarning``, for one release."""
+
+
 def make_chassis(kind: str, vehicle: Any, options: ChassisOptions | None = None,
                  **option_overrides: Any) -> Chassis:
     """Return a chassis of ``kind`` ("mujoco" or "point") for a built ``Vehicle``.
@@ -529,6 +538,10 @@ def make_chassis(kind: str, vehicle: Any, options: ChassisOptions | None = None,
                          f"{', '.join(CHASSIS_KINDS)}")
     if option_overrides:
         names = set(ChassisOptions.__dataclass_fields__)
+        for old, new in RENAMED_OPTIONS.items():
+            if old in option_overrides:
+                warn_renamed(f"chassis option {old!r}", repr(new))
+                option_overrides[new] = option_overrides.pop(old)
         for key in option_overrides:
             if key not in names:
                 raise unknown_name_error("chassis option", key, names)

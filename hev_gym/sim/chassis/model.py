@@ -25,8 +25,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from hev_gym.sim.chassis.base import WHEEL_ORDER, ChassisOptions, ChassisSetup
 from hev_gym.core.constants import GRAVITY_M_S2
+from hev_gym.sim.chassis.base import WHEEL_ORDER, ChassisOptions, ChassisSetup
 
 CORNER_NAMES = ("FL", "FR", "RL", "RR")
 """Suffixes of the corner bodies and joints, in ``WHEEL_ORDER``."""
@@ -41,7 +41,7 @@ class ModelLayout:
     Attributes:
         sprung_mass_kg: chassis body mass [kg] = m − Σ unsprung.
         unsprung_mass_kg: (4,) per corner [kg]: tyre + brake (30) + hub.
-        sprung_inertia_kg_m2: (Ixx, Iyy, Izz) of the chassis body about its CoM.
+        sprung_inertia_kgm2: (Ixx, Iyy, Izz) of the chassis body about its CoM.
         sprung_com_m: (x, z) of the chassis body's CoM from the body origin [m].
         attach_m: (4, 3) wheel-centre positions in the chassis frame at q = 0 [m].
         static_load_N: (4,) static tyre loads W/2 per corner [N] (4)(5) at rest.
@@ -51,7 +51,7 @@ class ModelLayout:
 
     sprung_mass_kg: float
     unsprung_mass_kg: tuple[float, ...]
-    sprung_inertia_kg_m2: tuple[float, float, float]
+    sprung_inertia_kgm2: tuple[float, float, float]
     sprung_com_m: tuple[float, float]
     attach_m: tuple[tuple[float, float, float], ...]
     static_load_N: tuple[float, ...]
@@ -87,7 +87,7 @@ def model_layout(setup: ChassisSetup, options: ChassisOptions) -> ModelLayout:
     x_s = -sum(unsprung[i] * attach[i][0] for i in range(4)) / m_s
     z_s = -sum(unsprung[i] * attach[i][2] for i in range(4)) / m_s
     izz_corners = sum(unsprung[i] * (attach[i][0] ** 2 + attach[i][1] ** 2) for i in range(4))
-    izz = max(s.yaw_inertia_kg_m2 - izz_corners - m_s * x_s**2, 0.3 * s.yaw_inertia_kg_m2)
+    izz = max(s.yaw_inertia_kgm2 - izz_corners - m_s * x_s**2, 0.3 * s.yaw_inertia_kgm2)
     iyy = options.pitch_to_yaw_inertia * izz
     mean_track = 0.5 * (s.track_front_m + s.track_rear_m)
     ixx = m_s * (options.roll_gyration_fraction * mean_track) ** 2
@@ -98,7 +98,7 @@ def model_layout(setup: ChassisSetup, options: ChassisOptions) -> ModelLayout:
     return ModelLayout(
         sprung_mass_kg=m_s,
         unsprung_mass_kg=unsprung,
-        sprung_inertia_kg_m2=(ixx, iyy, izz),
+        sprung_inertia_kgm2=(ixx, iyy, izz),
         sprung_com_m=(x_s, z_s),
         attach_m=attach,
         static_load_N=static_load,
@@ -145,7 +145,7 @@ def build_mjcf(setup: ChassisSetup, options: ChassisOptions, physics_dt_s: float
     travel = options.suspension_travel_m
     radius = s.wheel_radius_m
     max_steer = math.atan(math.tan(s.steering_ratio_rad_per_m * s.rack_limit_m) * 2.0) + 0.2
-    wheel_j = s.rim_tire_inertia_kg_m2
+    wheel_j = s.rim_tire_inertia_kgm2
     corners = []
     for i, name in enumerate(CORNER_NAMES):
         x, y, z = lay.attach_m[i]
@@ -153,7 +153,7 @@ def build_mjcf(setup: ChassisSetup, options: ChassisOptions, physics_dt_s: float
         brake = s.brake_mass_kg[i]
         hub = options.hub_mass_kg
         # brake disc (31) and driveline (90) turn with the wheel: the joint's armature
-        armature = s.wheel_inertia_kg_m2[i] - wheel_j
+        armature = s.wheel_inertia_kgm2[i] - wheel_j
         wheel = (
             f'<body name="wheel_{name}">'
             f'<joint name="spin_{name}" type="hinge" axis="0 1 0" armature="{_f(armature)}"/>'
@@ -181,18 +181,18 @@ def build_mjcf(setup: ChassisSetup, options: ChassisOptions, physics_dt_s: float
             f'<body name="corner_{name}" pos="{_f(x)} {_f(y)} {_f(z)}">'
             f'<joint name="susp_{name}" type="slide" axis="0 0 1" '
             f'stiffness="{_f(s.suspension_stiffness_N_m[i])}" '
-            f'damping="{_f(s.suspension_damping_N_s_m[i])}" '
+            f'damping="{_f(s.suspension_damping_Ns_m[i])}" '
             f'springref="{_f(lay.springref_m[i])}" range="{_f(-travel)} {_f(travel)}"/>'
             f'<inertial pos="0 0 0" mass="{_f(max(carrier_mass, 1.0))}" '
             f'diaginertia="0.1 0.1 0.1"/>'
             f"{inner}</body>"
         )
-    ixx, iyy, izz = lay.sprung_inertia_kg_m2
+    ixx, iyy, izz = lay.sprung_inertia_kgm2
     x_s, z_s = lay.sprung_com_m
     length = s.wheelbase_m + 2.0 * 0.9
     actuators = "".join(
         f'<position name="steer_{n}" joint="steer_{n}" kp="{_f(options.steer_stiffness_Nm_rad)}" '
-        f'kv="{_f(options.steer_damping_Nm_s_rad)}"/>'
+        f'kv="{_f(options.steer_damping_Nms_rad)}"/>'
         for n in CORNER_NAMES[:2]
     )
     if scene is None:

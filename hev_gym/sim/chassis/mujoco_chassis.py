@@ -51,15 +51,6 @@ import time
 import mujoco
 import numpy as np
 
-from hev_gym.sim.chassis.base import (
-    Chassis,
-    ChassisOptions,
-    ChassisSetup,
-    ChassisState,
-    WheelCommand,
-    wheel_arrays,
-)
-from hev_gym.sim.chassis.model import CORNER_NAMES, build_mjcf, model_layout
 from hev_gym.kernels import chassis as kernel
 from hev_gym.kernels.chassis import (
     M_AX,
@@ -72,6 +63,15 @@ from hev_gym.kernels.chassis import (
     MujocoTables,
 )
 from hev_gym.kernels.jit import FixedTypes
+from hev_gym.sim.chassis.base import (
+    Chassis,
+    ChassisOptions,
+    ChassisSetup,
+    ChassisState,
+    WheelCommand,
+    wheel_arrays,
+)
+from hev_gym.sim.chassis.model import CORNER_NAMES, build_mjcf, model_layout
 
 DEFAULT_PHYSICS_DT_S = 0.002
 """MuJoCo step [s] (SPEC §2.9 suggests 2 ms)."""
@@ -165,7 +165,7 @@ class MujocoChassis(Chassis):
             wheel_radius_m=float(setup.wheel_radius_m),
             slip_speed_floor_m_s=float(options.slip_speed_floor_m_s),
             rolling_resistance=float(setup.rolling_resistance),
-            wheel_inertia_kg_m2=np.array(setup.wheel_inertia_kg_m2, dtype=float),
+            wheel_inertia_kgm2=np.array(setup.wheel_inertia_kgm2, dtype=float),
             drag_N_s2_m2=float(aero.drag_N_s2_m2),  # (96) body + (99) add-on induced drag
             side_N_s2_m2=float(aero.side_N_s2_m2),  # (97)
             lift_N_s2_m2=float(aero.body_lift_N_s2_m2) + float(aero.addon_lift_N_s2_m2),  # (98)
@@ -181,8 +181,8 @@ class MujocoChassis(Chassis):
             chassis_body=int(self._chassis_body),
             chassis_com_m=np.array(m.body_ipos[self._chassis_body], dtype=float),
             steer_dof=np.array(self._steer_v, dtype=np.int64),
-            susp_damping_N_s_m=np.array(m.dof_damping[self._susp_v], dtype=float),
-            steer_damping_Nm_s_rad=float(options.steer_damping_Nm_s_rad),
+            susp_damping_Ns_m=np.array(m.dof_damping[self._susp_v], dtype=float),
+            steer_damping_Nms_rad=float(options.steer_damping_Nms_rad),
         )
         """The kernel's :class:`~hev_gym.kernels.chassis.MujocoTables`."""
         self._acc = np.zeros(MUJOCO_OUT_SIZE)  # energies, then loads and slips per wheel

@@ -53,14 +53,6 @@ import math
 
 import numpy as np
 
-from hev_gym.sim.chassis.base import (
-    Chassis,
-    ChassisOptions,
-    ChassisSetup,
-    ChassisState,
-    WheelCommand,
-    wheel_arrays,
-)
 from hev_gym.core.constants import GRAVITY_M_S2
 from hev_gym.kernels import chassis as kernel
 from hev_gym.kernels.chassis import (
@@ -75,6 +67,14 @@ from hev_gym.kernels.chassis import (
     PointTables,
 )
 from hev_gym.kernels.jit import FixedTypes
+from hev_gym.sim.chassis.base import (
+    Chassis,
+    ChassisOptions,
+    ChassisSetup,
+    ChassisState,
+    WheelCommand,
+    wheel_arrays,
+)
 
 DEFAULT_PHYSICS_DT_S = 0.005
 """Point-chassis step [s] (SPEC §2.9: ≤ 5 ms)."""
@@ -109,11 +109,11 @@ def point_tables(setup: ChassisSetup, physics_dt_s: float,
         # rolling radius Re = Rw − pw at the static load (18), per axle
         rolling_radius_front_m=s.wheel_radius_m - 0.5 * wf / k,
         rolling_radius_rear_m=s.wheel_radius_m - 0.5 * wr / k,
-        axle_inertia_front_kg_m2=s.wheel_inertia_kg_m2[0] + s.wheel_inertia_kg_m2[1],
-        axle_inertia_rear_kg_m2=s.wheel_inertia_kg_m2[2] + s.wheel_inertia_kg_m2[3],
+        axle_inertia_front_kgm2=s.wheel_inertia_kgm2[0] + s.wheel_inertia_kgm2[1],
+        axle_inertia_rear_kgm2=s.wheel_inertia_kgm2[2] + s.wheel_inertia_kgm2[3],
         half_track_front_m=0.5 * s.track_front_m,
         half_track_rear_m=0.5 * s.track_rear_m,
-        yaw_inertia_per_kg_m2=s.yaw_inertia_kg_m2 / s.total_mass_kg,
+        yaw_inertia_per_kgm2=s.yaw_inertia_kgm2 / s.total_mass_kg,
     )
 
 
@@ -184,9 +184,9 @@ class PointChassis(Chassis):
         pt = self.tables
         out["kinetic_J"] = (
             0.5 * self._mass_kg * (vx**2 + vy**2)
-            + 0.5 * pt.yaw_inertia_per_kg_m2 * self._mass_kg * r**2
-            + 0.5 * pt.axle_inertia_front_kg_m2 * w_f**2
-            + 0.5 * pt.axle_inertia_rear_kg_m2 * w_r**2
+            + 0.5 * pt.yaw_inertia_per_kgm2 * self._mass_kg * r**2
+            + 0.5 * pt.axle_inertia_front_kgm2 * w_f**2
+            + 0.5 * pt.axle_inertia_rear_kgm2 * w_r**2
         )
         return out
 
