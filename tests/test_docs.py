@@ -157,8 +157,12 @@ def test_referenced_figures_reads_image_links():
 
 def test_every_component_module_has_a_page():
     slugs = {p.slug for p in GEN.PAGES}
-    modules = {p.stem for p in (ROOT / "hev_gym" / "components").glob("*.py") if p.stem != "__init__"}
-    assert modules <= slugs, f"components without a docs page: {sorted(modules - slugs)}"
+    covered = {m.rsplit(".", 1)[1] for p in GEN.PAGES for m in p.modules
+               if m.startswith("hev_gym.components.")}
+    covered |= {path.split(":")[0].rsplit(".", 1)[1] for p in GEN.PAGES for path, _, _ in p.designs}
+    modules = {p.stem for p in (ROOT / "hev_gym" / "components").glob("*.py")
+               if p.stem not in ("__init__", "maps")}  # maps: the grid helper of ice and etm
+    assert modules <= covered, f"components without a docs page: {sorted(modules - covered)}"
     assert {"powertrain", "chassis"} <= slugs
 
 
