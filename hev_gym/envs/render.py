@@ -25,8 +25,8 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 if TYPE_CHECKING:
-    from hev_gym.envs.cycle import CycleBatch
     from hev_gym.envs.lap import HEVLapEnv
+    from hev_gym.sim.cycle import CycleBatch
 
 WIDTH, HEIGHT = 480, 360
 OFFSCREEN_GL = ("egl", "osmesa")
@@ -225,7 +225,7 @@ def hud_values(env: HEVLapEnv) -> Any:
     if scale is None:
         scale = (env.vehicle.engine.summary()["max_power_kW"], env.vehicle.motor.max_power_W / 1e3)
         env._hud_scale = scale
-    info = env._info({})
+    info = env.sim.info_row()
     lap_len = env.track.length_m
     return HudValues(
         speed_kmh=float(info["speed_kmh"]),
@@ -358,7 +358,7 @@ def top_down_frame(env: HEVLapEnv) -> np.ndarray:
             td.background = img.copy()
     d = ImageDraw.Draw(img)
     # the trace, coloured by speed (from the car's positions, one per inner step)
-    trace = np.asarray(env._trace, dtype=float)
+    trace = np.asarray(env.sim.trace, dtype=float)
     if len(trace) > 2:
         step = max(1, int(round(0.1 / env.inner_dt)))
         pts = trace[::step]

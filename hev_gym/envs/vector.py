@@ -1,7 +1,7 @@
 """HEVCycle-v0 as a numpy-batched Gymnasium vector env (SPEC §3.2, §10).
 
 ``gym.make_vec("HEVCycle-v0", num_envs=N, vectorization_mode="vector_entry_point")``
-builds :class:`HEVCycleVectorEnv`: one :class:`~hev_gym.envs.cycle.CycleBatch` of N cars,
+builds :class:`HEVCycleVectorEnv`: one :class:`~hev_gym.sim.cycle.CycleBatch` of N cars,
 stepped with array operations (no Python loop over the envs). Each sub-env follows the
 same physics as ``HEVCycleEnv`` — which is that batch with one car — so N single envs and
 one N-env give equal trajectories.
@@ -17,15 +17,12 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 from numpy.typing import ArrayLike
 
-from hev_gym.envs.cycle import (
-    CycleBatch,
-    check_action,
-    obs_names_for,
-    split_action,
-    validate_kwargs,
-)
-from hev_gym.envs.lifecycle import STEP_BEFORE_RESET, ResetNeeded, copyable_state
 from hev_gym.components.vehicle import VehicleDesign, load_vehicle
+from hev_gym.envs.cycle import check_action, split_action, validate_kwargs
+from hev_gym.envs.lifecycle import STEP_BEFORE_RESET, ResetNeeded, copyable_state
+from hev_gym.sim.config import ACTION_SIZES
+from hev_gym.sim.cycle import CycleBatch
+from hev_gym.sim.rewards import objective as get_objective
 
 __all__ = ["HEVCycleVectorEnv"]
 
@@ -133,24 +130,22 @@ class HEVCycleVectorEnv(VectorEnv):
         self.objective = objective
         self.alpha = float(alpha)
         self.soc_init = float(soc_init)
-        self.decision_dt = float(dt)
         self.inner_dt = float(inner_dt)
         self.preview_s = float(preview_s)
         self.batch = CycleBatch(
             self.vehicle,
             self.cycle,
             self.num_envs,
-            self.decision_dt,
+            float(dt),
             self.inner_dt,
             self.soc_init,
             self.preview_s,
         )
-        self.obs_names = obs_names_for(self.preview_s)
-        n_act = {"split": 1, "driver": 1, "full": 2}[control]
-        self.single_action_space = spaces.Box(-1.0, 1.0, (n_act,), dtype=np.float32)
-        self.single_observation_space = spaces.Box(
-            -10.0, 10.0, (len(self.obs_names),), dtype=np.float32
+        self.obs_names = list(self.batch.obs_names)
+        self.single_action_space = spaces.Box(
+            -1.0, 1.0, (ACTION_SIZES[control],), dtype=np.float32
         )
+        self.single_observation_space = self.batch.observation.space()
         self.action_space = batch_space(self.single_action_space, self.num_envs)
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
         self._ended = np.zeros(self.num_envs, dtype=bool)
@@ -160,6 +155,11 @@ class HEVCycleVectorEnv(VectorEnv):
     def dt(self) -> float:
         """Return the env step [s]."""
         return self.batch.n_inner * self.inner_dt
+
+    @property
+    def decision_dt(self) -> float:
+        """Return the env step [s] as given (the ``dt`` kwarg; the name HEVLap-v0 had)."""
+        return self.batch.dt_s
 
     # -- gym API -----------------------------------------------------------------------
     def reset(
@@ -238,12 +238,8 @@ class HEVCycleVectorEnv(VectorEnv):
         return obs, rewards, terminated, truncated, info
 
     def _zero_terms(self) -> dict[str, np.ndarray]:
-        keys = (
-            ("time", "energy", "tracking", "failure")
-            if self.objective == "thesis"
-            else ("fuel", "electric_equivalent", "tracking", "soc_terminal", "failure")
-        )
-        return {k: np.zeros(self.num_envs) for k in keys}
+        return {k: np.zeros(self.num_envs)
+                for k in get_objective(self.objective).names(tracking=True)}
 
     def _info(
         self,

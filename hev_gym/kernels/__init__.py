@@ -24,4 +24,10 @@ Modules (imports go downward only; none loads gymnasium, mujoco or scipy):
 - ``driveline``: the ESP (§7.5, (32)(33): wanted yaw rate, one-wheel braking) and the
   differential's torque split (open, limited-slip §14.1, torque vectoring (91)(92));
   its ``DrivelineTables``.
+- ``objective``: FO (120) and the failure FO of Part II §3.5.
+- ``rewards``: the reward terms of every objective for one car's env step (the objectives
+  are described in ``hev_gym.sim.rewards``).
+- ``lap`` and ``cycle``: HEVLap-v0's inner steps and the cycle batch's step, each with the
+  observation's raw quantities at named slots (``OBS_SLOTS``, read by the registry of
+  ``hev_gym.sim.observations``).
 """

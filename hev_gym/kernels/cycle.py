@@ -37,14 +37,14 @@ from hev_gym.core.constants import RAD_S_TO_RPM
 from hev_gym.kernels import chassis as kch
 from hev_gym.kernels import powertrain as pk
 from hev_gym.kernels.jit import jit, parallel_jit, prange
-from hev_gym.kernels.objective import lap_objective
+from hev_gym.kernels.rewards import RewardWeights, reward_terms
 
 if TYPE_CHECKING:
+    from hev_gym.components.vehicle import Vehicle
+    from hev_gym.kernels.tables import PowertrainTables
     from hev_gym.sim.chassis.longitudinal import LongitudinalChassis
     from hev_gym.sim.cycle_driver import CycleFollower
     from hev_gym.sim.cycles import DriveCycle
-    from hev_gym.kernels.tables import PowertrainTables
-    from hev_gym.components.vehicle import Vehicle
 
 STATE_FIELDS = (
     "sub_steps",
@@ -535,6 +535,7 @@ __all__ = [
     "cycle_step_parallel",
     "cycle_tables",
     "follower_pedals",
+    "OBS_SLOTS",
     "info_rows",
     "observe_rows",
     "reward_rows",
@@ -576,54 +577,83 @@ INFO_FIELDS = (
 )
 """Columns of :func:`info_rows` (units in the names; ``gear`` whole, ``esp_active`` 0/1)."""
 
-N_BASE_OBS = 17
-"""Observation entries before the preview of the trace."""
+OBS_SLOTS = (
+    "speed_m_s",
+    "accel_m_s2",
+    "soc",
+    "soc_error",
+    "throttle",
+    "brake",
+    "gear",
+    "engine_speed_frac",
+    "thermal_max_kNm",
+    "electric_max_kNm",
+    "winding_frac",
+    "magnet_frac",
+    "target_speed_m_s",
+    "target_accel_m_s2",
+    "speed_error_m_s",
+    "cycle_progress",
+    "follower_pedal",
+    "preview_speed_m_s",
+)
+"""The raw quantities :func:`observe_rows` writes, by slot (``O_*``; units in the names):
+speed and acceleration (last sub-step), SOC and its offset from SOCref, the pedals, gear,
+engine speed over its maximum, the path limits Ct,Max and Ce,Max at the axle [kN·m], the
+winding and magnet temperatures over their limits, the target speed and its acceleration
+over the env step, the speed error (target − speed), t/T (≤ 1), the follower's pedal for
+the coming step; from :data:`O_PREVIEW` on, the target speed at each preview time ahead."""
+(
+    O_SPEED, O_ACCEL, O_SOC, O_SOC_ERROR, O_THROTTLE, O_BRAKE, O_GEAR, O_ENGINE_SPEED_FRAC,
+    O_THERMAL_MAX, O_ELECTRIC_MAX, O_WINDING_FRAC, O_MAGNET_FRAC, O_TARGET_SPEED,
+    O_TARGET_ACCEL, O_SPEED_ERROR, O_PROGRESS, O_FOLLOWER_PEDAL, O_PREVIEW,
+) = range(len(OBS_SLOTS))
 
 
 @jit
 def observe_rows(
     pt: PowertrainTables, ct: CycleTables, S: np.ndarray, preview_s: np.ndarray,
-    scale: np.ndarray, dt_env: float, max_engine_speed_rad_s: float, winding_limit_C: float,
-    magnet_limit_C: float, out: np.ndarray,
+    slots: np.ndarray, scale: np.ndarray, dt_env: float, max_engine_speed_rad_s: float,
+    winding_limit_C: float, magnet_limit_C: float, out: np.ndarray,
 ) -> None:
-    """Write each car's observation (scaled, clipped to [-10, 10]) into a row of ``out``:
-    speed, acceleration, the target and its acceleration over the env step, the speed
-    error, SOC and its offset from SOCref, pedals, gear, engine speed over its maximum,
-    the path limits [kN·m], the motor temperatures over their limits, the cycle progress,
-    the follower's pedal for the coming step (:func:`follower_pedals`, the throttle A-ECMS
-    splits), then the target speeds at ``preview_s`` ahead."""
+    """Write each car's observation into a row of ``out``: entry j is the raw quantity at
+    slot ``slots[j]`` (:data:`OBS_SLOTS`; the preview's from :data:`O_PREVIEW`) × ``scale[j]``,
+    clipped to [-10, 10]; an entry with slot < 0 (read outside the kernel) is 0."""
     xs = ct.cycle_time_s
     ys = ct.cycle_speed_m_s
-    raw = np.empty(N_BASE_OBS + preview_s.shape[0])
+    raw = np.empty(O_PREVIEW + preview_s.shape[0])
     for c in range(S.shape[0]):
         t = S[c, S_T]
         v = S[c, S_SPEED]
         target = interp(xs, ys, t)
         prog = t / ct.cycle_duration_s
-        raw[0] = v
-        raw[1] = S[c, S_ACCEL]
-        raw[2] = target
-        raw[3] = (interp(xs, ys, t + dt_env) - target) / dt_env
-        raw[4] = target - v
-        raw[5] = S[c, S_SOC]
-        raw[6] = S[c, S_SOC] - pt.psd_soc_ref
-        raw[7] = S[c, S_THROTTLE]
-        raw[8] = S[c, S_BRAKE]
-        raw[9] = S[c, S_GEAR]
-        raw[10] = S[c, S_ENGINE_SPEED] / max_engine_speed_rad_s
-        raw[11] = S[c, S_CT_MAX] / 1000.0
-        raw[12] = S[c, S_CE_MAX] / 1000.0
-        raw[13] = S[c, S_WINDING] / winding_limit_C
-        raw[14] = S[c, S_MAGNET] / magnet_limit_C
-        raw[15] = prog if prog < 1.0 else 1.0
-        raw[16], _ = follower_pedal(  # what the follower will press over the coming step
+        raw[O_SPEED] = v
+        raw[O_ACCEL] = S[c, S_ACCEL]
+        raw[O_TARGET_SPEED] = target
+        raw[O_TARGET_ACCEL] = (interp(xs, ys, t + dt_env) - target) / dt_env
+        raw[O_SPEED_ERROR] = target - v
+        raw[O_SOC] = S[c, S_SOC]
+        raw[O_SOC_ERROR] = S[c, S_SOC] - pt.psd_soc_ref
+        raw[O_THROTTLE] = S[c, S_THROTTLE]
+        raw[O_BRAKE] = S[c, S_BRAKE]
+        raw[O_GEAR] = S[c, S_GEAR]
+        raw[O_ENGINE_SPEED_FRAC] = S[c, S_ENGINE_SPEED] / max_engine_speed_rad_s
+        raw[O_THERMAL_MAX] = S[c, S_CT_MAX] / 1000.0
+        raw[O_ELECTRIC_MAX] = S[c, S_CE_MAX] / 1000.0
+        raw[O_WINDING_FRAC] = S[c, S_WINDING] / winding_limit_C
+        raw[O_MAGNET_FRAC] = S[c, S_MAGNET] / magnet_limit_C
+        raw[O_PROGRESS] = prog if prog < 1.0 else 1.0
+        raw[O_FOLLOWER_PEDAL], _ = follower_pedal(  # what the follower presses next step
             ct, v, t, S[c, S_INTEGRAL], mass_kg(ct, S[c, S_FUEL_USED]), S[c, S_ME],
             S[c, S_CT_MAX] + S[c, S_CE_MAX], dt_env,
         )
         for p in range(preview_s.shape[0]):
-            raw[N_BASE_OBS + p] = interp(xs, ys, t + preview_s[p])
-        for j in range(raw.shape[0]):
-            x = raw[j] * scale[j]
+            raw[O_PREVIEW + p] = interp(xs, ys, t + preview_s[p])
+        for j in range(out.shape[1]):
+            if slots[j] < 0:
+                out[c, j] = 0.0
+                continue
+            x = raw[slots[j]] * scale[j]
             out[c, j] = -10.0 if x < -10.0 else (10.0 if x > 10.0 else x)
 
 
@@ -665,56 +695,28 @@ def info_rows(ct: CycleTables, S: np.ndarray, E: np.ndarray, out: np.ndarray) ->
         o[27] = S[c, S_S]
 
 
-THESIS_TERMS = ("time", "energy", "tracking", "failure")
-"""Reward terms of ``objective="thesis"`` (columns of :func:`reward_rows`)."""
-CHARGE_SUSTAINING_TERMS = ("fuel", "electric_equivalent", "tracking", "soc_terminal", "failure")
-"""Reward terms of ``objective="charge_sustaining"`` (columns of :func:`reward_rows`)."""
-
-
 @jit
 def reward_rows(
-    ct: CycleTables, S: np.ndarray, E: np.ndarray, thesis: bool, alpha: float,
-    terminated: np.ndarray, dt_env: float, soc_init: float, pack_energy_J: float,
-    worst_fo_s: float, total_m: float, tracking_weight: float, electric_weight: float,
-    soc_terminal_weight: float, lhv_J_kg: float, out: np.ndarray,
+    ct: CycleTables, S: np.ndarray, E: np.ndarray, w: RewardWeights, terminated: np.ndarray,
+    dt_env: float, soc_init: float, pack_energy_J: float, total_m: float, out: np.ndarray,
 ) -> None:
-    """Write each car's reward terms of the env step just taken into a row of ``out`` and
-    book them (the energies and tracking error rewarded so far, FO).
+    """Write each car's reward terms of the env step just taken into a row of ``out``
+    (:data:`hev_gym.kernels.rewards.TERM_FIELDS`, :func:`hev_gym.kernels.rewards.reward_terms`)
+    and book them (the energies and tracking error rewarded so far, FO).
 
-    ``thesis``: −Δt, −αFO·sFO·(√E(t+Δt) − √E(t)) of (120), −w·Δ∫e²dt, and on a failure the
-    term that makes the return −FO_fail (Part II §3.5: ``worst_fo_s``·total/distance).
-    Else (charge sustaining, grams): −fuel, −s·electrochemical energy/LHV, −w·Δ∫e²dt, at
-    the end −w_SOC·|ΔSOC|·E_pack/LHV, and −1000·(1 − progress) on a failure.
+    A car fails (the failure term) when it ends on ``fuel_empty``; its progress is the
+    share of the cycle's time done.
     """
-    g_per_J = 1000.0 / lhv_J_kg
     for c in range(S.shape[0]):
-        e0 = S[c, S_REWARD_FUEL] + S[c, S_REWARD_EC]
-        e1 = E[c, E_FUEL] + E[c, E_EC]
-        d_fuel = E[c, E_FUEL] - S[c, S_REWARD_FUEL]
-        d_ec = E[c, E_EC] - S[c, S_REWARD_EC]
-        d_sq = S[c, S_SQ_ERROR] - S[c, S_REWARD_SQ]
+        t = S[c, S_T]
+        progress = t / ct.cycle_duration_s
+        progress = progress if progress < 1.0 else 1.0
+        failed = S[c, S_FAILED] != 0.0 and terminated[c]
+        S[c, S_FO] = reward_terms(
+            w, dt_env, S[c, S_REWARD_FUEL], S[c, S_REWARD_EC], E[c, E_FUEL], E[c, E_EC],
+            S[c, S_SQ_ERROR] - S[c, S_REWARD_SQ], t, S[c, S_SOC] - soc_init, pack_energy_J,
+            S[c, S_DISTANCE], total_m, progress, terminated[c], failed, out[c],
+        )
         S[c, S_REWARD_FUEL] = E[c, E_FUEL]
         S[c, S_REWARD_EC] = E[c, E_EC]
         S[c, S_REWARD_SQ] = S[c, S_SQ_ERROR]
-        failed = S[c, S_FAILED] != 0.0 and terminated[c]
-        t = S[c, S_T]
-        fo = lap_objective(t, e1, alpha)  # (120)
-        if thesis:
-            d = S[c, S_DISTANCE]
-            fail_fo = worst_fo_s * total_m / (d if d > 1.0 else 1.0)
-            out[c, 0] = -dt_env
-            out[c, 1] = -(lap_objective(0.0, e1, alpha) - lap_objective(0.0, e0, alpha))
-            out[c, 2] = -tracking_weight * d_sq
-            out[c, 3] = -(fail_fo - fo) if failed else 0.0
-            if failed:
-                fo = fail_fo
-        else:
-            progress = t / ct.cycle_duration_s
-            progress = progress if progress < 1.0 else 1.0
-            out[c, 0] = -d_fuel * g_per_J
-            out[c, 1] = -electric_weight * d_ec * g_per_J
-            out[c, 2] = -tracking_weight * d_sq
-            dsoc = S[c, S_SOC] - soc_init
-            out[c, 3] = -soc_terminal_weight * abs(dsoc) * pack_energy_J * g_per_J if terminated[c] else 0.0
-            out[c, 4] = -1000.0 * (1.0 - progress) if failed else 0.0
-        S[c, S_FO] = fo

@@ -303,39 +303,73 @@ def point_steps(
     return taken, healthy
 
 
+OBS_SLOTS = (
+    "speed_m_s",
+    "accel_m_s2",
+    "soc",
+    "soc_error",
+    "throttle",
+    "brake",
+    "gear",
+    "engine_speed_frac",
+    "thermal_max_kNm",
+    "electric_max_kNm",
+    "winding_frac",
+    "magnet_frac",
+    "roadside_m",
+    "lateral_m",
+    "lap_progress",
+    "curvature_per_m",
+)
+"""The raw quantities :func:`observe` writes, by slot (``O_*``; units in the names): speed,
+the last inner step's acceleration, SOC and its offset from the SOC reference, the pedals,
+gear, engine speed over its maximum, the path limits Ct,Max and Ce,Max at the axle [kN·m],
+the winding and magnet temperatures over their limits, Lrs, the lateral error, the distance
+covered over the laps' length; from :data:`O_CURVATURE` on, the road curvature at each
+look-ahead distance."""
+(
+    O_SPEED, O_ACCEL, O_SOC, O_SOC_ERROR, O_THROTTLE, O_BRAKE, O_GEAR, O_ENGINE_SPEED_FRAC,
+    O_THERMAL_MAX, O_ELECTRIC_MAX, O_WINDING_FRAC, O_MAGNET_FRAC, O_ROADSIDE, O_LATERAL,
+    O_PROGRESS, O_CURVATURE,
+) = range(len(OBS_SLOTS))
+
+
 @jit
 def observe(
     pt: PowertrainTables, tt: TrackTables, lc: LapTables, L: np.ndarray, P: np.ndarray,
     flows: np.ndarray, has_flows: bool, R: np.ndarray, look_ahead_m: np.ndarray,
-    soc_ref: float, max_engine_speed_rad_s: float, scale: np.ndarray, out: np.ndarray,
+    soc_ref: float, max_engine_speed_rad_s: float, slots: np.ndarray, scale: np.ndarray,
+    out: np.ndarray,
 ) -> None:
-    """Write the observation (scaled, clipped to [-10, 10]) into ``out``: speed,
-    acceleration, SOC and its offset from SOCref, pedals, gear, engine speed over its
-    maximum, the path limits [kN·m], the motor temperatures over their limits, the road
-    curvature at ``look_ahead_m`` ahead, Lrs, the lateral error and the lap progress."""
+    """Write the observation into ``out``: entry j is the raw quantity at slot ``slots[j]``
+    (:data:`OBS_SLOTS`; the curvature at ``look_ahead_m`` ahead from :data:`O_CURVATURE`)
+    × ``scale[j]``, clipped to [-10, 10]; an entry with slot < 0 (read outside the kernel)
+    is 0."""
     soc = P[pk.P_SOC]
-    raw = np.empty(out.shape[0])
-    raw[0] = R[R_SPEED]
-    raw[1] = L[L_ACCEL]
-    raw[2] = soc
-    raw[3] = soc - soc_ref
-    raw[4] = L[L_THROTTLE]
-    raw[5] = L[L_BRAKE]
-    raw[6] = P[pk.P_GEAR]
-    raw[7] = flows[pk.F_ENGINE_SPEED] / max_engine_speed_rad_s if has_flows else 0.0
-    raw[8] = flows[pk.F_THERMAL_MAX] / 1000.0 if has_flows else 0.0
-    raw[9] = flows[pk.F_ELECTRIC_MAX] / 1000.0 if has_flows else 0.0
-    raw[10] = L[L_WINDING] / lc.winding_limit_C
-    raw[11] = L[L_MAGNET] / lc.magnet_limit_C
+    raw = np.empty(O_CURVATURE + look_ahead_m.shape[0])
+    raw[O_SPEED] = R[R_SPEED]
+    raw[O_ACCEL] = L[L_ACCEL]
+    raw[O_SOC] = soc
+    raw[O_SOC_ERROR] = soc - soc_ref
+    raw[O_THROTTLE] = L[L_THROTTLE]
+    raw[O_BRAKE] = L[L_BRAKE]
+    raw[O_GEAR] = P[pk.P_GEAR]
+    raw[O_ENGINE_SPEED_FRAC] = flows[pk.F_ENGINE_SPEED] / max_engine_speed_rad_s if has_flows else 0.0
+    raw[O_THERMAL_MAX] = flows[pk.F_THERMAL_MAX] / 1000.0 if has_flows else 0.0
+    raw[O_ELECTRIC_MAX] = flows[pk.F_ELECTRIC_MAX] / 1000.0 if has_flows else 0.0
+    raw[O_WINDING_FRAC] = L[L_WINDING] / lc.winding_limit_C
+    raw[O_MAGNET_FRAC] = L[L_MAGNET] / lc.magnet_limit_C
     for j in range(look_ahead_m.shape[0]):
-        raw[12 + j] = kt.curvature_at(tt, L[L_S] + look_ahead_m[j])
-    k = 12 + look_ahead_m.shape[0]
-    raw[k] = L[L_ROADSIDE]
-    raw[k + 1] = L[L_LATERAL]
+        raw[O_CURVATURE + j] = kt.curvature_at(tt, L[L_S] + look_ahead_m[j])
+    raw[O_ROADSIDE] = L[L_ROADSIDE]
+    raw[O_LATERAL] = L[L_LATERAL]
     d = L[L_S] if L[L_S] > 0.0 else 0.0
-    raw[k + 2] = d / lc.total_distance_m
+    raw[O_PROGRESS] = d / lc.total_distance_m
     for j in range(out.shape[0]):
-        x = raw[j] * scale[j]
+        if slots[j] < 0:
+            out[j] = 0.0
+            continue
+        x = raw[slots[j]] * scale[j]
         out[j] = -10.0 if x < -10.0 else (10.0 if x > 10.0 else x)
 
 
