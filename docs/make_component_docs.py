@@ -1530,14 +1530,6 @@ def _info_table(ep: dict[str, Any]) -> list[str]:
     return lines
 
 
-def _obs_table(names: list[str], scale) -> list[str]:
-    lines = ["| index | name | scale (obs = value × scale) |", "|---|---|---|"]
-    for i, n in enumerate(names):
-        s = f"{float(scale[i]):.6g}" if scale is not None and i < len(scale) else ""
-        lines.append(f"| {i} | `{n}` | {s} |")
-    return lines
-
-
 RENDER_SECTION = (
     '### Rendering (`render_mode="rgb_array"`)',
     "",
@@ -1588,6 +1580,8 @@ def envs_page() -> str:
     from hev_gym.envs import lap as lap_mod
     from hev_gym.envs.render import CAMERAS as RENDER_CAMERAS
     from hev_gym.envs.vector import HEVCycleVectorEnv
+    from hev_gym.sim import config as sim_config
+    from hev_gym.sim import lap as lap_sim
 
     lines = [
         "# Environment reference",
@@ -1635,18 +1629,18 @@ def envs_page() -> str:
         "",
         "### Observation entries (`env.unwrapped.obs_names`)",
         "",
-        *_obs_table(u.obs_names, getattr(lap_mod, "_OBS_SCALE", None)),
+        *u.sim.observation.table(),
         "",
         "### Failures (`info[\"failure\"]`)",
         "",
         ", ".join(f"`{f}`" for f in lap_mod.FAILURES)
-        + f". Limits: lane departure > {lap_mod.LANE_DEPARTURE_M:g} m off the centreline, "
-        f"too slow < {lap_mod.TOO_SLOW_KMH:g} km/h once the car has passed {lap_mod.ARMED_KMH:g} km/h, "
-        f"winding > {lap_mod.WINDING_LIMIT_C:g} °C or magnet > {lap_mod.MAGNET_LIMIT_C:g} °C.",
+        + f". Limits: lane departure > {lap_sim.LANE_DEPARTURE_M:g} m off the centreline, "
+        f"too slow < {lap_sim.TOO_SLOW_KMH:g} km/h once the car has passed {lap_sim.ARMED_KMH:g} km/h, "
+        f"winding > {sim_config.WINDING_LIMIT_C:g} °C or magnet > {sim_config.MAGNET_LIMIT_C:g} °C.",
         "",
         "### Reward terms (`info[\"reward_terms\"]`, one lap with u = 0 on the point chassis)",
         "",
-        "- `objective=\"thesis\"`: " + ", ".join(f"`{k}`" for k in ep["terms"])
+        "- `objective=\"endurance\"` (default): " + ", ".join(f"`{k}`" for k in ep["terms"])
         + " (and `failure` on the last step of a failed or time-limited lap)",
         "- `objective=\"charge_sustaining\"`: " + ", ".join(f"`{k}`" for k in cs_terms)
         + " (and `failure` likewise)",
@@ -1675,7 +1669,6 @@ def envs_page() -> str:
     ep = _episode(env)
     th_terms = _episode(gym.make("HEVCycle-v0", cycle=short, objective="thesis"))["terms"]
     u = env.unwrapped
-    scale = getattr(getattr(u, "batch", None), "obs_scale", None)
     lines += [
         "## HEVCycle-v0",
         "",
@@ -1699,7 +1692,7 @@ def envs_page() -> str:
         "",
         "### Observation entries (`env.unwrapped.obs_names`)",
         "",
-        *_obs_table(u.obs_names, scale),
+        *u.batch.observation.table(),
         "",
         "### Failures (`info[\"failure\"]`)",
         "",

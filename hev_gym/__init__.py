@@ -2,6 +2,8 @@
 
 Public surface: :func:`load_vehicle`, :func:`make_track`, :func:`load_track`, and the
 env ids registered on import (``HEVLap-v0``, ``HEVCycle-v0`` with its batched vector env).
+Where gymnasium cannot be imported no id is registered, and the gym-free layers (``core``,
+``kernels``, ``components``, ``sim``: the simulators the envs wrap) still work.
 """
 
 import os as _os
@@ -35,4 +37,7 @@ def register_envs() -> None:
         )
 
 
-register_envs()
+try:
+    register_envs()
+except ImportError:  # no gymnasium: the simulators (hev_gym.sim) work without it
+    pass

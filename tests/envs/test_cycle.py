@@ -10,16 +10,16 @@ import gymnasium as gym
 import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env as gym_check_env
+from hev_gym.agents.aecms import AECMSPolicy
 
 import hev_gym  # noqa: F401 - registers the env ids
-from hev_gym.agents.aecms import AECMSPolicy
+from hev_gym.components.vehicle import load_vehicle
+from hev_gym.core.constants import GRAVITY_M_S2
+from hev_gym.envs.cycle import HEVCycleEnv, cycle_result_row
 from hev_gym.sim import cycles
 from hev_gym.sim.chassis.longitudinal import LongitudinalChassisDesign
-from hev_gym.core.constants import GRAVITY_M_S2
 from hev_gym.sim.cycle_driver import CycleFollowerDesign
 from hev_gym.sim.cycles import MissingCycleDependencyError
-from hev_gym.envs.cycle import BASE_OBS_NAMES, HEVCycleEnv, cycle_result_row
-from hev_gym.components.vehicle import load_vehicle
 
 T_60 = np.arange(0.0, 61.0)
 V_60 = np.interp(T_60, [0, 5, 20, 35, 45, 55, 60], [0, 0, 15, 15, 8, 0, 0])
@@ -256,10 +256,10 @@ def test_default_env_is_wltc_and_obs_names_match_the_space():
     env = gym.make("HEVCycle-v0")
     u = env.unwrapped
     assert u.cycle.name == "WLTC" and u.control == "split" and u.objective == "charge_sustaining"
-    assert len(u.obs_names) == env.observation_space.shape[0] == len(BASE_OBS_NAMES) + 10
+    assert len(u.obs_names) == env.observation_space.shape[0] == 17 + 10
     assert u.obs_names[-1] == "target_speed_m_s_in_10s" and u.dt == 1.0
     no_preview = make(preview_s=0.0)
-    assert no_preview.observation_space.shape == (len(BASE_OBS_NAMES),)
+    assert no_preview.observation_space.shape == (17,)
 
 
 def test_preview_observes_the_trace_ahead():
@@ -348,8 +348,8 @@ def test_soc_corrected_return_without_tracking_is_minus_the_soc_corrected_fuel()
     """Every step prices the electrochemical energy at 1/(η·LHV) and no terminal term is
     paid: the return is the SOC-corrected fuel of compare's formula, in grams (the battery's
     SOC moves with its electrochemical energy, so the two agree to rounding)."""
-    from hev_gym.envs.cycle import SOC_CORRECTION_EFFICIENCY
     from hev_gym.kernels.objective import soc_corrected_fuel_kg
+    from hev_gym.sim.rewards import SOC_CORRECTION_EFFICIENCY
 
     env = make(objective="soc_corrected", control="split")
     obs, _ = env.reset(seed=0)

@@ -10,13 +10,14 @@ import gymnasium as gym
 import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env as gym_check_env
+from hev_gym.agents.aecms import AECMSPolicy
 
 import hev_gym  # noqa: F401 - registers the env ids
-import hev_gym.envs.lap as lap_module
-from hev_gym.agents.aecms import AECMSPolicy
+import hev_gym.sim.lap as lap_sim
+from hev_gym.components.driver import SteeringController
+from hev_gym.components.vehicle import BUNDLED_VEHICLES
 from hev_gym.envs.evaluate import run_episode
 from hev_gym.kernels.objective import FO_SCALE_S_PER_SQRT_J
-from hev_gym.components.vehicle import BUNDLED_VEHICLES
 
 
 def make(**kw):
@@ -109,7 +110,7 @@ def test_top_down_fallback_image():
 
 
 def test_mujoco_soak_20k_random_steps_no_nan_no_warning():
-    env = make(control="full", chassis="mujoco", decision_dt=0.02, inner_dt=0.02)
+    env = make(control="full", chassis="mujoco", dt=0.02, inner_dt=0.02)
     env.reset(seed=11)
     env.action_space.seed(11)
     steps = 0
@@ -161,7 +162,7 @@ def _run_until_done(env, action, max_steps=3000):
 
 def test_failure_lane_departure(monkeypatch):
     env = make(control="split")
-    env.unwrapped.steering.gains = lap_module.SteeringController(2.78, 8.1, 0.075).gains.__class__(
+    env.unwrapped.steering.gains = SteeringController(2.78, 8.1, 0.075).gains.__class__(
         lateral_kp_m_per_m=0.0, lateral_ki_m_per_m_s=0.0, lateral_kd_m_s_per_m=0.0,
         heading_kp_m_per_rad=0.0, heading_kd_m_s_per_rad=0.0,
     )
@@ -178,7 +179,7 @@ def test_failure_rack_limit():
 
 
 def test_failure_etm_overtemp(monkeypatch):
-    monkeypatch.setattr(lap_module, "WINDING_LIMIT_C", 40.0)
+    monkeypatch.setattr(lap_sim, "WINDING_LIMIT_C", 40.0)
     env = make(control="split")
     info, _ = _run_until_done(env, [1.0])
     assert info["failure"] == "etm_overtemp"
@@ -238,7 +239,7 @@ def test_failed_lap_is_worse_than_any_finisher_and_grows_as_distance_shrinks():
         ({"objective": "thesys"}, "did you mean 'thesis'"),
         ({"laps": 0}, "laps"),
         ({"alpha": -1.0}, "alpha"),
-        ({"decision_dt": 0.03}, "decision_dt"),
+        ({"dt": 0.03}, "dt=0.03"),
         ({"soc_init": 1.5}, "soc_init"),
         ({"track": "no_such_track"}, "reference"),
         ({"vehicle": "no_such_vehicle"}, "thesis_neutral"),

@@ -10,13 +10,13 @@ import pickle
 import gymnasium as gym
 import numpy as np
 import pytest
+from hev_gym.agents.aecms import AECMSPolicy
 
 import hev_gym  # noqa: F401 - registers the env ids
-from hev_gym.agents.aecms import AECMSPolicy
-from hev_gym.sim.chassis import WheelCommand, make_chassis
-from hev_gym.envs.lap import AUDIT_EXTRA_LOSSES, CHASSIS_LOSSES, CHASSIS_SIDE_LOSSES
-from hev_gym.sim.powertrain import LOSS_NAMES
 from hev_gym.components.vehicle import load_vehicle
+from hev_gym.sim.chassis import WheelCommand, make_chassis
+from hev_gym.sim.lap import AUDIT_EXTRA_LOSSES, CHASSIS_LOSSES, CHASSIS_SIDE_LOSSES
+from hev_gym.sim.powertrain import LOSS_NAMES
 
 AUDIT_BOUND = 5e-4
 """relative_error of a full lap (over |fuel| + |electrochemical|): 0.05 %."""

@@ -10,15 +10,16 @@ import gymnasium as gym
 import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env as gym_check_env
-
-import hev_gym  # noqa: F401 - registers the env ids
 from hev_gym.agents.aecms import AECMSPolicy
 from hev_gym.agents.constant import SWEEP, ConstantSplitPolicy
 from hev_gym.agents.dp import DPPolicy, solve_lap_dp
-from hev_gym.core.constants import GASOLINE_LHV_J_KG
-from hev_gym.envs import lap as lap_module
-from hev_gym.envs.evaluate import run_episode
+
+import hev_gym  # noqa: F401 - registers the env ids
 from hev_gym.components.vehicle import load_vehicle
+from hev_gym.core.constants import GASOLINE_LHV_J_KG
+from hev_gym.envs.evaluate import run_episode
+from hev_gym.sim import lap as lap_module
+from hev_gym.sim.rewards import CHARGE_SUSTAINING_S
 
 
 def episode_return(env, policy) -> tuple[float, dict]:
@@ -81,7 +82,7 @@ def test_the_endurance_return_is_fuel_plus_priced_electric_energy():
     total, info = episode_return(env, ConstantSplitPolicy(env, 0.0))
     assert info["failure"] is None and "lap_time_s" in info
     assert info["distance_m"] >= env.unwrapped.total_distance_m
-    grams = info["fuel_g"] + lap_module.CHARGE_SUSTAINING_S * info["Ee_J"] / GASOLINE_LHV_J_KG * 1000.0
+    grams = info["fuel_g"] + CHARGE_SUSTAINING_S * info["Ee_J"] / GASOLINE_LHV_J_KG * 1000.0
     assert total == pytest.approx(-grams, rel=1e-9)
 
 
@@ -136,7 +137,7 @@ def test_kv_moves_the_lap_time():
 
 
 def test_the_driver_races_without_chatter():
-    env = gym.make("HEVLap-v0", chassis="point", objective="thesis", decision_dt=0.02)
+    env = gym.make("HEVLap-v0", chassis="point", objective="thesis", dt=0.02)
     row, trace = run_episode(env, AECMSPolicy(env), seed=0)
     assert row["completed"]
     # the reference track has 8 turns: about one throttle→brake→throttle cycle each
@@ -159,7 +160,7 @@ def test_the_charge_sustaining_return_prices_fuel_electric_energy_and_the_soc_de
     u = env.unwrapped
     assert info["failure"] is None and "lap_time_s" in info
     per_g = 1000.0 / GASOLINE_LHV_J_KG
-    grams = (info["fuel_g"] + lap_module.CHARGE_SUSTAINING_S * info["Ee_J"] * per_g
+    grams = (info["fuel_g"] + CHARGE_SUSTAINING_S * info["Ee_J"] * per_g
              + 10.0 * abs(info["soc"] - u.soc_init) * u.design.battery.energy_J * per_g)
     assert total == pytest.approx(-grams, rel=1e-9)
     assert info["reward_terms"]["soc_terminal"] < 0.0

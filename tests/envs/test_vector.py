@@ -8,10 +8,10 @@ import gymnasium as gym
 import numpy as np
 import pytest
 from gymnasium.vector import AutoresetMode
+from hev_gym.agents.aecms import AECMSPolicy
 
 import hev_gym  # noqa: F401 - registers the env ids
-import hev_gym.envs.cycle as cycle_module
-from hev_gym.agents.aecms import AECMSPolicy
+import hev_gym.sim.cycle as cycle_module
 from hev_gym.envs.vector import HEVCycleVectorEnv
 
 T_60 = np.arange(0.0, 61.0)

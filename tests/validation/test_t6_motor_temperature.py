@@ -25,7 +25,7 @@ from hev_gym.components.etm import (
     winding_to_stator_resistance_K_W,
 )
 from hev_gym.core.constants import AMBIENT_C, RPM_TO_RAD_S
-from hev_gym.envs.lap import WINDING_LIMIT_C
+from hev_gym.sim.config import WINDING_LIMIT_C
 
 T6_RPM = np.array([2550.0, 4950.0, 7500.0])
 T6_TORQUE_NM = np.array([583.3, 300.5, 198.3])
