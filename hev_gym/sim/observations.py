@@ -56,7 +56,8 @@ class Term:
     scale: float
     """The entry is the raw value × scale."""
     doc: str
-    """One line: what the entry is (thesis equation numbers where there are some)."""
+    """One line: what the entry is (thesis equation numbers where there are some); a
+    series's may contain ``{}`` for the point."""
     slot: int | None = None
     """The kernel slot of the raw value (``O_*`` of the env's kernel), or None."""
     reader: Callable[[Any], Any] | None = None
@@ -86,6 +87,11 @@ class Term:
     def doc_name(self) -> str:
         """Return the name as the docs show it (a series's point as ``X``)."""
         return self.name.replace("{}", "X")
+
+    @property
+    def doc_line(self) -> str:
+        """Return the doc line as the registry's table shows it (a series's point as ``X``)."""
+        return self.doc.replace("{}", "X")
 
 
 @dataclass(frozen=True)
@@ -166,16 +172,17 @@ class ObservationRegistry:
         names, units, docs, slots, scale, readers = [], [], [], [], [], []
         for t in self._terms:
             if t.points is None:
-                entries = [(t.name, t.slot if t.slot is not None else -1)]
+                entries = [(t.name, t.doc, t.slot if t.slot is not None else -1)]
             else:
-                entries = [(t.name.format(f"{float(p):g}"), t.slot + k)
-                           for k, p in enumerate(np.asarray(getattr(sim, t.points)).ravel())]
-            for name, slot in entries:
+                points = [f"{float(p):g}" for p in np.asarray(getattr(sim, t.points)).ravel()]
+                entries = [(t.name.format(p), t.doc.format(p), t.slot + k)
+                           for k, p in enumerate(points)]
+            for name, doc, slot in entries:
                 if t.reader is not None:
                     readers.append((len(names), t.reader))
                 names.append(name)
                 units.append(t.unit)
-                docs.append(t.doc)
+                docs.append(doc)
                 slots.append(slot)
                 scale.append(t.scale)
         return ObservationLayout(
@@ -189,7 +196,7 @@ class ObservationRegistry:
         point as ``X``."""
         lines = ["| name | unit | scale (obs = value × scale) | meaning |", "|---|---|---|---|"]
         for t in self._terms:
-            lines.append(f"| `{t.doc_name}` | {t.unit} | {float(t.scale):.6g} | {t.doc} |")
+            lines.append(f"| `{t.doc_name}` | {t.unit} | {float(t.scale):.6g} | {t.doc_line} |")
         return lines
 
     def document(self, cls: type) -> type:
@@ -245,7 +252,7 @@ LAP = ObservationRegistry(
             "falling with the distance covered (`aecms_soc_ref`)",
         ),
         Term("curvature_{}m", "1/m", 10.0,
-             "road curvature at X m ahead along the centreline (what a driver sees)",
+             "road curvature {} m ahead along the centreline (what a driver sees)",
              slot=kl.O_CURVATURE, points="look_ahead_m"),
         Term("roadside_frac", "m", 1 / 300,
              "Lrs: the distance to the roadside straight ahead (13), up to 300 m",
@@ -274,7 +281,7 @@ CYCLE = ObservationRegistry(
              "the follower's pedal for the coming step (> 0 throttle, < 0 brake: the throttle "
              "A-ECMS splits)", slot=kc.O_FOLLOWER_PEDAL),
         Term("target_speed_m_s_in_{}s", "m/s", 1 / 50,
-             "the trace's speed X s ahead (the preview: round(preview_s) points up to "
+             "the trace's speed {} s ahead (the preview: round(preview_s) points up to "
              "preview_s)", slot=kc.O_PREVIEW, points="preview"),
     ],
 )

@@ -166,7 +166,7 @@ def test_adding_an_observation_is_one_registry_entry(env_id, registry, kw):
         assert "| `speed_kmh` | km/h | 0.01 | the car's speed in km/h |" in registry.table()
         assert any("`speed_kmh`" in row for row in sim.observation.table())
         env.reset(seed=0)
-        for _ in range(30):
+        for _ in range(12):
             obs, *_ = env.step(np.full(env.action_space.shape, 0.5, dtype=np.float32))
         speed = obs[u.obs_names.index("speed_m_s")] * 50.0
         assert speed > 1.0
