@@ -29,11 +29,6 @@ CONTROL_MODES = ("split", "driver", "full")
 ACTION_SIZES = {"split": 1, "driver": 1, "full": 2}
 """The action's length per control mode: [u], [pedal], [pedal, u]."""
 
-DEPRECATED_DT_NAME = "decision_dt"
-"""HEVLap-v0's former name of the step-length kwarg ``dt`` (accepted, with a
-``DeprecationWarning``, for one release)."""
-
-
 def resolve_dt(dt: float | None, decision_dt: float | None, default: float) -> float:
     """Return the env step length [s] from ``dt`` and the deprecated ``decision_dt``.
 
