@@ -16,8 +16,8 @@ if "MUJOCO_GL" not in _os.environ and not (
 ):
     _os.environ["MUJOCO_GL"] = "egl"
 
-from hev_gym.sim.tracks import load_track, make_track  # noqa: E402
 from hev_gym.components.vehicle import load_vehicle  # noqa: E402
+from hev_gym.sim.tracks import load_track, make_track  # noqa: E402
 
 __version__ = "0.1.0"
 __all__ = ["load_vehicle", "load_track", "make_track", "register_envs"]

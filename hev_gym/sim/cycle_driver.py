@@ -32,8 +32,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike
 
-from hev_gym.sim.chassis.longitudinal import LongitudinalChassis
 from hev_gym.core.checks import require_range
+from hev_gym.sim.chassis.longitudinal import LongitudinalChassis
 
 
 @dataclass(frozen=True)

@@ -24,11 +24,11 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike
 
+from hev_gym.components.vehicle import Vehicle
 from hev_gym.kernels import powertrain as pk
 from hev_gym.kernels.driveline import broadcast_flat
 from hev_gym.kernels.jit import FixedTypes
 from hev_gym.kernels.tables import CLUTCH_EFFICIENCY, powertrain_tables
-from hev_gym.components.vehicle import Vehicle
 
 __all__ = [
     "CLUTCH_EFFICIENCY",

@@ -25,8 +25,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from hev_gym.sim.chassis.base import WHEEL_ORDER, ChassisOptions, ChassisSetup
 from hev_gym.core.constants import GRAVITY_M_S2
+from hev_gym.sim.chassis.base import WHEEL_ORDER, ChassisOptions, ChassisSetup
 
 CORNER_NAMES = ("FL", "FR", "RL", "RR")
 """Suffixes of the corner bodies and joints, in ``WHEEL_ORDER``."""

@@ -51,15 +51,6 @@ import time
 import mujoco
 import numpy as np
 
-from hev_gym.sim.chassis.base import (
-    Chassis,
-    ChassisOptions,
-    ChassisSetup,
-    ChassisState,
-    WheelCommand,
-    wheel_arrays,
-)
-from hev_gym.sim.chassis.model import CORNER_NAMES, build_mjcf, model_layout
 from hev_gym.kernels import chassis as kernel
 from hev_gym.kernels.chassis import (
     M_AX,
@@ -72,6 +63,15 @@ from hev_gym.kernels.chassis import (
     MujocoTables,
 )
 from hev_gym.kernels.jit import FixedTypes
+from hev_gym.sim.chassis.base import (
+    Chassis,
+    ChassisOptions,
+    ChassisSetup,
+    ChassisState,
+    WheelCommand,
+    wheel_arrays,
+)
+from hev_gym.sim.chassis.model import CORNER_NAMES, build_mjcf, model_layout
 
 DEFAULT_PHYSICS_DT_S = 0.002
 """MuJoCo step [s] (SPEC §2.9 suggests 2 ms)."""

@@ -53,14 +53,6 @@ import math
 
 import numpy as np
 
-from hev_gym.sim.chassis.base import (
-    Chassis,
-    ChassisOptions,
-    ChassisSetup,
-    ChassisState,
-    WheelCommand,
-    wheel_arrays,
-)
 from hev_gym.core.constants import GRAVITY_M_S2
 from hev_gym.kernels import chassis as kernel
 from hev_gym.kernels.chassis import (
@@ -75,6 +67,14 @@ from hev_gym.kernels.chassis import (
     PointTables,
 )
 from hev_gym.kernels.jit import FixedTypes
+from hev_gym.sim.chassis.base import (
+    Chassis,
+    ChassisOptions,
+    ChassisSetup,
+    ChassisState,
+    WheelCommand,
+    wheel_arrays,
+)
 
 DEFAULT_PHYSICS_DT_S = 0.005
 """Point-chassis step [s] (SPEC §2.9: ≤ 5 ms)."""
