@@ -89,7 +89,9 @@ class _RegisterWhenGymnasiumLoads(importlib.abc.MetaPathFinder):
         return spec
 
 
-if "gymnasium" in _sys.modules:
+if _sys.modules.get("gymnasium") is not None:
     register_envs()
-elif not any(isinstance(f, _RegisterWhenGymnasiumLoads) for f in _sys.meta_path):
+elif "gymnasium" not in _sys.modules and not any(
+    isinstance(f, _RegisterWhenGymnasiumLoads) for f in _sys.meta_path
+):
     _sys.meta_path.insert(0, _RegisterWhenGymnasiumLoads())
