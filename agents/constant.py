@@ -33,19 +33,29 @@ def parse_constant(name: str) -> float | None:
 
 class ConstantSplitPolicy:
     """Split u = U on every step (``control="split"``; SB3 ``predict`` signature), single
-    env or vector env (one row per sub-env)."""
+    env or vector env (one row per sub-env: the action has the env's action-space shape)."""
 
     def __init__(self, env: Any, u: float) -> None:
-        inner = env.unwrapped if hasattr(env, "unwrapped") else env
-        if getattr(inner, "control", "split") != "split":
+        inner = env.unwrapped
+        if inner.control != "split":
             raise ValueError(f"ConstantSplitPolicy needs control='split'; env control={inner.control!r}")
         parse_constant(f"{PREFIX}{u}")
         self.u = float(u)
-        self._n = int(getattr(env, "num_envs", 0))
+        self._shape = tuple(inner.action_space.shape)
 
     def predict(self, obs: Any, state: Any = None, episode_start: Any = None,
                 deterministic: bool = True) -> tuple[np.ndarray, Any]:
         """Return (action, state): U for every env."""
-        if self._n:
-            return np.full((self._n, 1), self.u, dtype=np.float32), state
-        return np.array([self.u], dtype=np.float32), state
+        return np.full(self._shape, self.u, dtype=np.float32), state
+
+
+def constant_policy(env: Any, name: str) -> ConstantSplitPolicy:
+    """Return the :class:`ConstantSplitPolicy` of a ``const:U`` policy name.
+
+    Raises:
+        ValueError: a name that is not ``const:U`` with U a number in [-1, 1].
+    """
+    u = parse_constant(name)
+    if u is None:
+        raise ValueError(f"policy {name!r} is not a constant split; use const:U with U in [-1, 1]")
+    return ConstantSplitPolicy(env, u)

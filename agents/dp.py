@@ -140,7 +140,7 @@ def _env_kwargs(env_or_kwargs: Any) -> dict[str, Any]:
             raise ValueError(
                 f"solve_dp needs an HEVCycle-v0 env or its kwargs, got {type(inner).__name__}"
             )
-        kw = dict(inner._init_kwargs)
+        kw = inner.kwargs
     kw["control"] = "split"
     return kw
 
@@ -736,7 +736,7 @@ def solve_lap_dp(
     from hev_gym.envs.lap import CHARGE_SUSTAINING_S, HEVLapEnv
 
     inner = getattr(env_or_kwargs, "unwrapped", env_or_kwargs)
-    kw = dict(inner._init_kwargs) if isinstance(inner, HEVLapEnv) else dict(env_or_kwargs)
+    kw = inner.kwargs if isinstance(inner, HEVLapEnv) else dict(env_or_kwargs)
     kw["render_mode"] = None
     env = HEVLapEnv(**kw)
     trace = record_lap_exogenous(kw, stage_s)
@@ -768,22 +768,22 @@ class DPPolicy:
 
     In HEVCycle-v0 (``control="split"``, same step as the schedule) or in HEVLap-v0
     (``control="split"``; a schedule solved on the speed trace of a lap, whose entries each
-    cover ``result.dt_s`` of the lap's clock). The step index is read from the env's clock,
-    so the policy restarts with every ``reset``. Past the schedule's end it holds the last
-    split. ``closed_loop`` (default on a lap): each stage's split is re-optimised at the
-    env's actual SOC on the stored cost-to-go, so the small differences between the
-    recorded trace and the env (the split moves the speed trace slightly) do not accumulate
-    over a stint.
+    cover ``result.dt_s`` of the lap's clock). The step index is read from the env's clock
+    (``t_s``), so the policy restarts with every ``reset``. Past the schedule's end it holds
+    the last split. ``closed_loop`` (default on a lap): each stage's split is re-optimised
+    at the env's actual SOC (``split_inputs()["soc"]``) on the stored cost-to-go, so the
+    small differences between the recorded trace and the env (the split moves the speed
+    trace slightly) do not accumulate over a stint.
     """
 
     def __init__(self, env: Any, result: DPResult, closed_loop: bool | None = None) -> None:
         self.env = env.unwrapped
-        if getattr(self.env, "control", None) != "split":
+        if self.env.control != "split":
             raise ValueError("DPPolicy replays splits: it needs an env with control='split'")
-        self._cycle = hasattr(self.env, "batch")
-        if self._cycle and abs(self.env.decision_dt - result.dt_s) > 1e-12:
+        self._cycle = self.env.env_id == HEVCycleEnv.env_id
+        if self._cycle and abs(self.env.dt - result.dt_s) > 1e-12:
             raise ValueError(
-                f"the schedule has steps of {result.dt_s} s, the env {self.env.decision_dt} s"
+                f"the schedule has steps of {result.dt_s} s, the env {self.env.dt} s"
             )
         self.result = result
         self.closed_loop = (not self._cycle) if closed_loop is None else bool(closed_loop)
@@ -797,7 +797,7 @@ class DPPolicy:
         if self._decided is not None and self._decided[0] == i:
             return self._decided[1]
         r, tr = self.result, self.result.transitions
-        soc = float(self.env.powertrain.state.soc)
+        soc = float(self.env.split_inputs()["soc"])
         index = np.empty(1, dtype=np.int64)
         traj = np.empty(2)
         kdp.forward_pass(tr.soc_nodes, r.soc_grid, tr.fuel_kg[i:i + 1], tr.dsoc[i:i + 1],
@@ -816,12 +816,30 @@ class DPPolicy:
     ) -> tuple[np.ndarray, Any]:
         """Return (action, state): the scheduled split of the env's current step."""
         n = self.result.split_schedule.size
+        t = float(self.env.t_s)
         if self._cycle:
-            t = float(self.env.batch.state["t_s"][0])
             i = int(round(t / self.result.dt_s))
         else:
-            i = int(np.floor(float(getattr(self.env, "t_s", 0.0)) / self.result.dt_s + 1e-9))
+            i = int(np.floor(t / self.result.dt_s + 1e-9))
         i = min(max(i, 0), n - 1)
         if self.closed_loop:
             return np.array([self._closed_loop_split(i)], dtype=np.float32), state
         return np.array([self.result.split_schedule[i]], dtype=np.float32), state
+
+
+def make_dp_policy(
+    env: Any, result: DPResult | None = None, closed_loop: bool | None = None, **solver_options: Any
+) -> DPPolicy:
+    """Return the :class:`DPPolicy` that replays ``result``, or the DP optimum of ``env``'s own
+    task solved now: :func:`solve_dp` on HEVCycle-v0, :func:`solve_lap_dp` on HEVLap-v0, with
+    ``solver_options`` (the registry's ``dp``).
+
+    Raises:
+        ValueError: solver options given together with a ``result``.
+    """
+    if result is None:
+        solve = solve_dp if env.unwrapped.env_id == HEVCycleEnv.env_id else solve_lap_dp
+        result = solve(env, **solver_options)
+    elif solver_options:
+        raise ValueError(f"dp: options {sorted(solver_options)} solve a DP; a given result is replayed as it is")
+    return DPPolicy(env, result, closed_loop)

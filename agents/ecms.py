@@ -10,33 +10,14 @@ import numpy as np
 from hev_gym.sim.powertrain import aecms_split
 
 
-def split_inputs(env: Any) -> dict:
-    """Return the state a power-split controller sees at this decision step.
-
-    Gear, mean driven-wheel speed, the driver's last throttle and the SOC — what a real
-    supervisory controller reads from the CAN bus. An env with its own ``split_inputs()``
-    (HEVCycle-v0) answers itself; otherwise the HEVLap-v0 attributes are read.
-    """
-    u = env.unwrapped
-    own = getattr(u, "split_inputs", None)
-    if callable(own):
-        return own()
-    rear = u.state.wheel_speed_rad_s[2:]
-    return {
-        "gear": u.powertrain.state.gear,
-        "wheel_speed_rad_s": float(max(0.5 * (rear[0] + rear[1]), 0.0)),
-        "throttle_pedal": float(u.record.throttle),
-        "soc": float(u.powertrain.state.soc),
-        "dt_s": float(u.decision_dt),
-    }
-
-
 class ECMSPolicy:
     """Equivalent consumption minimisation with a constant s (22) — no adaptation (24).
 
     Same minimisation as A-ECMS (every candidate split through the powertrain's own
     ``solve``), only s stays fixed; :func:`tune_equivalence_factor` finds the s that ends a
-    run charge-sustaining.
+    run charge-sustaining. Reads the env's public interface only: the controller's inputs
+    (``split_inputs()``), the vehicle, and in ``full`` control the driver's pedal
+    (``driver_pedal()``). HEVLap-v0 and HEVCycle-v0, single env.
     """
 
     def __init__(self, env: Any, s: float = 2.5) -> None:
@@ -55,16 +36,11 @@ class ECMSPolicy:
         deterministic: bool = True,
     ) -> tuple[np.ndarray, Any]:
         """Return (action, state): u* of (22) at the fixed s."""
-        inp = split_inputs(self.env)
-        u = aecms_split(self.env.vehicle, s=self.s, **inp)
-        if self.env.control == "split":
-            return np.array([u], dtype=np.float32), state
         env = self.env
-        if hasattr(env, "driver_pedal"):  # HEVCycle-v0: the cycle follower's pedal
-            return np.array([env.driver_pedal(), u], dtype=np.float32), state
-        k, kb = env.pedal.pedals(max(env.state.vx_m_s, 0.0), env.geo["roadside_m"],
-                                 env.geo["turn_radius_m"], env.decision_dt)
-        return np.array([k if kb <= 0 else -kb, u], dtype=np.float32), state
+        u = aecms_split(env.vehicle, s=self.s, **env.split_inputs())
+        if env.control == "split":
+            return np.array([u], dtype=np.float32), state
+        return np.array([env.driver_pedal(), u], dtype=np.float32), state
 
 
 def tune_ecms(
@@ -113,7 +89,7 @@ def task_soc_change(env: Any) -> tuple[float, float]:
     0 ± 0.01 (charge sustaining), or on a task with a SOC floor (HEVLap-v0's endurance
     stint, whose optimum uses its window) :data:`FLOOR_MARGIN` above the floor ± half that."""
     u = env.unwrapped
-    floor = float(getattr(u, "soc_floor", -1.0))
+    floor = float(u.soc_floor)
     if floor > 0.0:
         return floor + FLOOR_MARGIN - float(u.soc_init), 0.5 * FLOOR_MARGIN
     return 0.0, 0.01

@@ -7,7 +7,6 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from hev_gym.agents.ecms import split_inputs
 from hev_gym.kernels.tables import powertrain_tables
 from hev_gym.sim.powertrain import path_limits
 
@@ -36,7 +35,9 @@ class RuleBasedPolicy:
     ``soc_low`` and ``soc_high`` default to 0.5 and 0.7, or, on a task with a SOC floor
     (HEVLap-v0's endurance stint), to the floor + 0.01 and the initial SOC: the rules keep
     inside the task's window.
-    The Fig. 18 saturation of the powertrain handles torque limits.
+    The Fig. 18 saturation of the powertrain handles torque limits. Reads the env's public
+    interface only (``split_inputs()``, the vehicle, ``soc_floor``, ``soc_init``, and in
+    ``full`` control ``driver_pedal()``); HEVLap-v0 and HEVCycle-v0, single env.
     """
 
     def __init__(
@@ -46,7 +47,7 @@ class RuleBasedPolicy:
         soc_high: float | None = None,
         ev_power_W: float = 15e3,
     ) -> None:
-        floor = float(getattr(env.unwrapped, "soc_floor", -1.0))
+        floor = float(env.unwrapped.soc_floor)
         if soc_low is None:
             soc_low = floor + 0.01 if floor > 0.0 else 0.5
         if soc_high is None:
@@ -85,12 +86,8 @@ class RuleBasedPolicy:
         deterministic: bool = True,
     ) -> tuple[np.ndarray, Any]:
         """Return (action, state) for the env's current step."""
-        u = self.split(**split_inputs(self.env))
-        if self.env.control == "split":
-            return np.array([u], dtype=np.float32), state
         env = self.env
-        if hasattr(env, "driver_pedal"):  # HEVCycle-v0: the cycle follower's pedal
-            return np.array([env.driver_pedal(), u], dtype=np.float32), state
-        k, kb = env.pedal.pedals(max(env.state.vx_m_s, 0.0), env.geo["roadside_m"],
-                                 env.geo["turn_radius_m"], env.decision_dt)
-        return np.array([k if kb <= 0 else -kb, u], dtype=np.float32), state
+        u = self.split(**env.split_inputs())
+        if env.control == "split":
+            return np.array([u], dtype=np.float32), state
+        return np.array([env.driver_pedal(), u], dtype=np.float32), state

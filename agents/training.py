@@ -456,7 +456,7 @@ def _make_eval_callback(env_id, env_kwargs, eval_freq, out_dir: Path, name: str,
                         action_scale: float = 1.0):
     from stable_baselines3.common.callbacks import BaseCallback
 
-    from hev_gym.agents.aecms import AECMSPolicy
+    from hev_gym.agents.registry import make_policy
     from hev_gym.agents.sb3 import NormalizedPolicy
     from hev_gym.envs.evaluate import run_episode
 
@@ -469,7 +469,7 @@ def _make_eval_callback(env_id, env_kwargs, eval_freq, out_dir: Path, name: str,
         def __init__(self) -> None:
             super().__init__(verbose)
             self.env = make_single_env(env_id, env_kwargs)
-            row, _ = run_episode(self.env, AECMSPolicy(self.env), seed=0)
+            row, _ = run_episode(self.env, make_policy("aecms", self.env), seed=0)
             self.aecms = _eval_row_summary(row)
             self.history: list[dict[str, Any]] = []
             self.best: dict[str, Any] | None = None

@@ -752,6 +752,11 @@ class HEVCycleEnv(gym.Env):
         """Return a copy of the constructor's keyword arguments (to build the same env)."""
         return dict(self._init_kwargs)
 
+    @property
+    def t_s(self) -> float:
+        """Return the cycle's clock [s] at the start of the coming env step."""
+        return float(self.batch.state["t_s"][0])
+
     def driver_pedal(self) -> float:
         """Return the follower's pedal (> 0 throttle, < 0 brake) for the coming env step."""
         return float(self.batch.driver_pedal()[0])
