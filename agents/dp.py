@@ -136,11 +136,11 @@ def _env_kwargs(env_or_kwargs: Any) -> dict[str, Any]:
         kw = dict(env_or_kwargs)
     else:
         inner = getattr(env_or_kwargs, "unwrapped", env_or_kwargs)
-        if not isinstance(inner, HEVCycleEnv):
+        kw = inner.kwargs if getattr(inner, "env_id", None) == HEVCycleEnv.env_id else {}
+        if not kw or "num_envs" in kw:  # not a single HEVCycle-v0 env
             raise ValueError(
                 f"solve_dp needs an HEVCycle-v0 env or its kwargs, got {type(inner).__name__}"
             )
-        kw = inner.kwargs
     kw["control"] = "split"
     return kw
 
@@ -495,10 +495,12 @@ def solve_dp(
 
 def _progress_label(env_or_kwargs: Any) -> str:
     """Return the cycle's name for the progress lines ("cycle" where it has none yet)."""
-    inner = getattr(env_or_kwargs, "unwrapped", env_or_kwargs)
-    cycle = getattr(inner, "cycle", None)
-    if cycle is None and isinstance(env_or_kwargs, dict):
+    if isinstance(env_or_kwargs, dict):
         cycle = env_or_kwargs.get("cycle", "WLTC")
+    else:  # an env: the cycle it loaded from its kwargs
+        from hev_gym.sim.cycles import load_cycle
+
+        cycle = load_cycle(_env_kwargs(env_or_kwargs).get("cycle", "WLTC"))
     name = getattr(cycle, "name", cycle)
     return name if isinstance(name, str) else "cycle"
 
@@ -736,7 +738,7 @@ def solve_lap_dp(
     from hev_gym.envs.lap import CHARGE_SUSTAINING_S, HEVLapEnv
 
     inner = getattr(env_or_kwargs, "unwrapped", env_or_kwargs)
-    kw = inner.kwargs if isinstance(inner, HEVLapEnv) else dict(env_or_kwargs)
+    kw = inner.kwargs if getattr(inner, "env_id", None) == HEVLapEnv.env_id else dict(env_or_kwargs)
     kw["render_mode"] = None
     env = HEVLapEnv(**kw)
     trace = record_lap_exogenous(kw, stage_s)

@@ -151,8 +151,8 @@ def find_policy(name: str) -> PolicyEntry | None:
 
 def is_model_path(name: str) -> bool:
     """Return True when ``name`` stands for a saved SB3 model: it ends in ``.zip`` or names an
-    existing file (registered names take precedence)."""
-    return isinstance(name, str) and (name.endswith(MODEL_SUFFIX) or Path(name).is_file())
+    existing path (registered names take precedence; a missing file fails to load)."""
+    return isinstance(name, str) and (name.endswith(MODEL_SUFFIX) or Path(name).exists())
 
 
 def check_policy_name(name: str) -> str:

@@ -454,10 +454,10 @@ def _eval_row_summary(row: dict[str, Any]) -> dict[str, Any]:
 
 def _make_eval_callback(env_id, env_kwargs, eval_freq, out_dir: Path, name: str, verbose: int,
                         action_scale: float = 1.0):
-    from stable_baselines3.common.callbacks import BaseCallback
-
     from hev_gym.agents.registry import make_policy
     from hev_gym.agents.sb3 import NormalizedPolicy
+    from stable_baselines3.common.callbacks import BaseCallback
+
     from hev_gym.envs.evaluate import run_episode
 
     class AECMSEvalCallback(BaseCallback):

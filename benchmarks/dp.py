@@ -17,7 +17,9 @@ import json
 import sys
 import time
 
-from hev_gym.agents.dp import DPPolicy, record_exogenous, solve_dp
+from hev_gym.agents.dp import record_exogenous, solve_dp
+from hev_gym.agents.registry import make_policy
+
 from hev_gym.analysis.bench import peak_rss_MiB
 from hev_gym.envs.cycle import HEVCycleEnv
 from hev_gym.envs.evaluate import run_episode
@@ -53,7 +55,7 @@ def main(argv: list[str] | None = None) -> int:
     }
     if not args.no_replay:
         env = HEVCycleEnv(**kw, control="split")
-        row, _ = run_episode(env, DPPolicy(env, r))
+        row, _ = run_episode(env, make_policy("dp", env, result=r))
         out["replay_fuel_g"] = row["fuel_g"]
         out["replay_soc_end"] = row["soc_end"]
         out["replay_vs_dp_pct"] = 100.0 * (row["fuel_g"] / (r.fuel_kg * 1e3) - 1.0)

@@ -15,9 +15,9 @@ import json
 import sys
 
 import gymnasium as gym
+from hev_gym.agents.registry import make_policy
 
 import hev_gym  # noqa: F401
-from hev_gym.agents.aecms import AECMSPolicy
 from hev_gym.envs.evaluate import run_episode
 
 
@@ -28,9 +28,9 @@ def lap_rtf(chassis: str, vehicle: str) -> tuple[float, dict]:
     the kernels is not timed."""
     warm = gym.make("HEVLap-v0", vehicle=vehicle, chassis=chassis, control="split", objective="thesis")
     obs, _ = warm.reset(seed=0)
-    warm.step(AECMSPolicy(warm).predict(obs)[0])
+    warm.step(make_policy("aecms", warm).predict(obs)[0])
     env = gym.make("HEVLap-v0", vehicle=vehicle, chassis=chassis, control="split", objective="thesis")
-    row, _ = run_episode(env, AECMSPolicy(env), seed=0)
+    row, _ = run_episode(env, make_policy("aecms", env), seed=0)
     return row["realtime_factor"], row
 
 

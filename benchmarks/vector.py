@@ -30,9 +30,9 @@ import time
 
 import gymnasium as gym
 import numpy as np
+from hev_gym.agents.registry import make_policy
 
 import hev_gym  # noqa: F401 - registers the env ids
-from hev_gym.agents.aecms import AECMSPolicy
 
 
 def vector_steps_per_s(num_envs: int, steps: int, inner_dt: float, policy: bool) -> float:
@@ -46,7 +46,7 @@ def vector_steps_per_s(num_envs: int, steps: int, inner_dt: float, policy: bool)
         inner_dt=inner_dt,
     )
     obs, _ = venv.reset(seed=0)
-    pol = AECMSPolicy(venv) if policy else None
+    pol = make_policy("aecms", venv) if policy else None
     const = np.full((num_envs, 1), 0.5, dtype=np.float32)
     act = pol.predict(obs)[0] if pol else const
     obs, *_ = venv.step(act)  # warm-up
@@ -81,7 +81,7 @@ def single_udds_wall_s() -> tuple[float, dict]:
     """Return (wall time of one UDDS episode with A-ECMS, its last info), after one
     untimed warm-up step and a reset."""
     env = gym.make("HEVCycle-v0", cycle="UDDS", control="split")
-    pol = AECMSPolicy(env)
+    pol = make_policy("aecms", env)
     obs, _ = env.reset(seed=0)
     env.step(pol.predict(obs)[0])  # warm-up: the kernels loaded (or compiled), not timed
     obs, _ = env.reset(seed=0)

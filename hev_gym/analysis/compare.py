@@ -44,8 +44,9 @@ import numpy as np
 from hev_gym.kernels.objective import fuel_L_per_100km, soc_corrected_fuel_kg
 
 BASELINES = ("aecms", "ecms", "rule", "dp")
-"""Policy names :func:`compare` knows besides ``const:U`` (anything else must be a saved SB3
-model .zip)."""
+"""The default policies of a cycle's comparison. :func:`compare` runs any name of the policy
+registry (:mod:`hev_gym.agents.registry`: these, ``const:U`` and any registered since) or
+saved SB3 models (.zip)."""
 TRACK_BASELINES = ("aecms", "ecms", "rule", "const:-1", "const:-0.5", "const:0", "const:0.5",
                    "const:1", "dp")
 """The default policies of a track's comparison: every baseline and the constant splits."""
@@ -86,8 +87,9 @@ def compare(
         vehicle: bundled name, TOML path or VehicleDesign.
         cycle: a drive cycle (HEVCycle-v0) — exactly one of ``cycle`` and ``track``.
         track: a track (HEVLap-v0, ``chassis``).
-        policies: names from :data:`BASELINES`, ``const:U`` or paths to saved SB3 models;
-            None: :data:`BASELINES` on a cycle, :data:`TRACK_BASELINES` on a track.
+        policies: names of the policy registry (:func:`hev_gym.agents.registry.make_policy`:
+            :data:`BASELINES`, ``const:U``, ...) or paths to saved SB3 models; None:
+            :data:`BASELINES` on a cycle, :data:`TRACK_BASELINES` on a track.
         objective: the env's objective (None: its default; HEVLap-v0: the endurance stint,
             HEVCycle-v0: charge_sustaining).
         ecms_s: fixed ECMS equivalence factor; None: tuned for charge sustaining.
@@ -100,7 +102,7 @@ def compare(
     Raises:
         ValueError: one-line message on a bad combination or an unknown policy.
     """
-    from hev_gym.agents.constant import ConstantSplitPolicy, parse_constant
+    from hev_gym.agents.registry import check_policy_name, find_policy, make_policy, policy_names
     from hev_gym.envs.evaluate import run_episode
 
     if (cycle is None) == (track is None):
@@ -111,10 +113,12 @@ def compare(
     if not names:
         raise ValueError(f"no policies to compare; allowed: {', '.join(BASELINES)}, const:U or a .zip")
     for p in names:
-        if p not in BASELINES and not p.endswith(".zip") and parse_constant(p) is None:
+        if find_policy(p) is not None:
+            check_policy_name(p)  # const:U with U out of range
+        elif not p.endswith(".zip"):
             raise ValueError(
-                f"unknown policy {p!r}; allowed: {', '.join(BASELINES)}, const:U (U in [-1, 1]) "
-                "or saved SB3 models (.zip, several training seeds joined by +)"
+                f"unknown policy {p!r}; allowed: {', '.join(n for n in policy_names() if ':' not in n)}, "
+                "const:U (U in [-1, 1]) or saved SB3 models (.zip, several training seeds joined by +)"
             )
         for part in learned_members(p):
             if not part.endswith(".zip"):
@@ -141,14 +145,8 @@ def compare(
         say(f"{tag} ...")
         t_policy = time.perf_counter()
         env = make()
-        if parse_constant(name) is not None:
-            policy = ConstantSplitPolicy(env, parse_constant(name))
-        elif name == "aecms":
-            from hev_gym.agents.aecms import AECMSPolicy
-
-            policy = AECMSPolicy(env)
-        elif name == "ecms":
-            from hev_gym.agents.ecms import ECMSPolicy, task_soc_change, tune_ecms_for_task
+        if name == "ecms":
+            from hev_gym.agents.ecms import task_soc_change, tune_ecms_for_task
 
             s = ecms_s
             if s is None:
@@ -159,27 +157,20 @@ def compare(
                     warnings.warn(
                         f"ECMS cannot end at ΔSOC {target:+.3f} here; s={s:g} comes closest "
                         f"(ΔSOC {dsoc:+.4f})", stacklevel=2)
-            policy = ECMSPolicy(env, s)
-        elif name == "rule":
-            from hev_gym.agents.rule_based import RuleBasedPolicy
-
-            policy = RuleBasedPolicy(env)
+            policy = make_policy("ecms", env, s=s)
         elif name == "dp":
-            from hev_gym.agents.dp import DPPolicy, solve_dp, solve_lap_dp
-
             if track is None:
-                dp_result = solve_dp(env, **dp_options)
-            else:
-                lap_options = {k: v for k, v in dp_options.items() if k != "progress"}
-                dp_result = solve_lap_dp(env, **lap_options)
-            policy = DPPolicy(env, dp_result)
+                policy = make_policy("dp", env, **dp_options)
+            else:  # the lap DP reports no progress
+                policy = make_policy("dp", env, **{k: v for k, v in dp_options.items() if k != "progress"})
+            dp_result = policy.result
+        elif find_policy(name) is not None:
+            policy = make_policy(name, env)
         elif len(learned_members(name)) > 1:  # one model per training seed: a mean row
-            from hev_gym.agents.sb3 import load_model
-
             members = []
             for j, part in enumerate(learned_members(name)):
                 member_env = env if j == 0 else make()
-                member, trace = run_episode(member_env, load_model(part, member_env), seed=0)
+                member, trace = run_episode(member_env, make_policy(part, member_env), seed=0)
                 member["policy"] = part
                 members.append(member)
                 if j == 0:
@@ -191,10 +182,9 @@ def compare(
                 f"seeds, mean fuel {row['fuel_g']:.1f} g)")
             continue
         else:
-            from hev_gym.agents.sb3 import load_model
             from hev_gym.envs.evaluate import evaluate_policy_seeds
 
-            policy = load_model(name, env)
+            policy = make_policy(name, env)
             say(f"{tag}: evaluating over seeds 0, 1, 2 ...")
             spread = evaluate_policy_seeds(make, policy, (0, 1, 2))
         row, runs[name] = run_episode(env, policy, seed=0)

@@ -11,12 +11,14 @@ import sys
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from hev_gym.agents.registry import policy_names
+
 if TYPE_CHECKING:
     import gymnasium as gym
     import numpy as np
 
-    from hev_gym.envs.evaluate import Policy
     from hev_gym.components.vehicle import Vehicle
+    from hev_gym.envs.evaluate import Policy
 
 
 class UserError(Exception):
@@ -94,46 +96,33 @@ def format_info(info: dict[str, Any]) -> str:
     return "\n".join(lines)
 
 
-LAP_POLICIES = ("aecms", "ecms", "rule", "dp", "const:U")
-"""Policies `hev-gym lap` runs (dp: the task's optimum on the driver's speed trace)."""
+LAP_POLICIES = policy_names()
+"""Policies `hev-gym lap` runs: every registered name (dp: the task's optimum on the
+driver's speed trace; const:U: a constant split)."""
+CYCLE_POLICIES = tuple(n for n in LAP_POLICIES if ":" not in n)
+"""Policies `hev-gym cycle` runs: the registered names less the families such as const:U
+(ECMS at its default s; `compare` tunes it)."""
 
 
 def make_policy(name: str, env: Any) -> Policy:
-    """Return the policy object for a ``--policy`` value: a baseline name, ``const:U`` or an
-    SB3 model path."""
-    from hev_gym.agents.constant import ConstantSplitPolicy, parse_constant
+    """Return the policy object for a ``--policy`` value (a registered name, ``const:U`` or an
+    SB3 model path), built by :func:`hev_gym.agents.registry.make_policy`; a bad value is a
+    :class:`UserError`."""
+    from hev_gym.agents.registry import check_policy_name, find_policy
+    from hev_gym.agents.registry import make_policy as build
 
-    try:
-        u = parse_constant(name)
-    except ValueError as e:
-        raise UserError(str(e)) from None
-    if u is not None:
-        return ConstantSplitPolicy(env, u)
-    if name == "dp" and not hasattr(env.unwrapped, "batch"):
-        from hev_gym.agents.dp import DPPolicy, solve_lap_dp
-
-        return DPPolicy(env, solve_lap_dp(env))
-    if name == "aecms":
-        from hev_gym.agents.aecms import AECMSPolicy
-
-        return AECMSPolicy(env)
-    if name == "ecms":
-        from hev_gym.agents.ecms import ECMSPolicy
-
-        return ECMSPolicy(env)
-    if name == "rule":
-        from hev_gym.agents.rule_based import RuleBasedPolicy
-
-        return RuleBasedPolicy(env)
-    if name.endswith(".zip") or Path(name).exists():
+    if find_policy(name) is None:
+        if not (name.endswith(".zip") or Path(name).exists()):
+            raise UserError(
+                f"--policy {name!r} is not available for laps; allowed: {', '.join(LAP_POLICIES)} or a saved SB3 model (.zip)"
+            )
         if not Path(name).exists():
             raise UserError(f"--policy {name!r}: file not found")
-        from hev_gym.agents.sb3 import load_model
-
-        return load_model(name, env)
-    raise UserError(
-        f"--policy {name!r} is not available for laps; allowed: {', '.join(LAP_POLICIES)} or a saved SB3 model (.zip)"
-    )
+    try:
+        check_policy_name(name)  # const:U with U out of range
+    except ValueError as e:
+        raise UserError(str(e)) from None
+    return build(name, env)
 
 
 def run_lap(vehicle: str, track: str, policy: str, chassis: str, alpha: float, sets: list[str] | None,
@@ -190,12 +179,7 @@ def cmd_cycle(args: argparse.Namespace) -> int:
         raise UserError(f"--policy {args.policy!r} is not available for cycles; allowed: {', '.join(CYCLE_POLICIES)} or a saved SB3 model (.zip)")
     design = _vehicle(args.vehicle, args.set)
     env = gym.make("HEVCycle-v0", vehicle=design, cycle=args.cycle, control="split")
-    if args.policy == "dp":
-        from hev_gym.agents.dp import DPPolicy, solve_dp
-
-        pol = DPPolicy(env, solve_dp(env))
-    else:
-        pol = make_policy(args.policy, env)
+    pol = make_policy(args.policy, env)
     row, trace = run_episode(env, pol, seed=0)
     row["policy"] = args.policy
     if args.plots:
@@ -263,7 +247,7 @@ def build_parser() -> argparse.ArgumentParser:
     lap = sub.add_parser("lap", help="run a lap of HEVLap-v0")
     lap.add_argument("--vehicle", default="thesis_neutral", help="bundled name or TOML path")
     lap.add_argument("--track", default="reference", help="bundled name, JSON path or random:SEED")
-    lap.add_argument("--policy", default="aecms", help="aecms, ecms, rule, dp, const:U or a saved SB3 model (.zip)")
+    lap.add_argument("--policy", default="aecms", help=f"{', '.join(LAP_POLICIES)} or a saved SB3 model (.zip)")
     lap.add_argument("--objective", default="thesis", choices=["thesis", "endurance", "charge_sustaining"],
                      help="the task (default: one lap with the thesis's FO (120))")
     lap.add_argument("--laps", type=int, default=None, help="laps (default: the task's: 1, endurance 10)")
@@ -277,7 +261,7 @@ def build_parser() -> argparse.ArgumentParser:
     cyc = sub.add_parser("cycle", help="run a drive cycle of HEVCycle-v0")
     cyc.add_argument("--vehicle", default="thesis_neutral", help="bundled name or TOML path")
     cyc.add_argument("--cycle", default="WLTC", help="WLTC, WLTC3a, NEDC, UDDS, HWFET, FTP75 or a CSV (time_s, speed_kmh)")
-    cyc.add_argument("--policy", default="aecms", help="aecms, ecms, rule, dp or a saved SB3 model (.zip)")
+    cyc.add_argument("--policy", default="aecms", help=f"{', '.join(CYCLE_POLICIES)} or a saved SB3 model (.zip)")
     cyc.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a design parameter")
     cyc.add_argument("--json", action="store_true", help="print the SPEC §6 JSON row")
     cyc.add_argument("--plots", metavar="DIR",
@@ -285,10 +269,10 @@ def build_parser() -> argparse.ArgumentParser:
     cyc.set_defaults(func=cmd_cycle)
     from hev_gym.analysis.bench import add_bench_parser
     from hev_gym.analysis.compare import add_compare_parser
-    from hev_gym.design.cli import add_optimize_parser
-    from hev_gym.apps.perf_cli import add_perf_parser
     from hev_gym.analysis.report import add_report_parser
+    from hev_gym.apps.perf_cli import add_perf_parser
     from hev_gym.apps.video import add_video_parser
+    from hev_gym.design.cli import add_optimize_parser
 
     add_perf_parser(sub)
     add_optimize_parser(sub)

@@ -16,6 +16,7 @@ from typing import Any
 
 import numpy as np
 
+from hev_gym.agents.registry import policy_names
 from hev_gym.envs.render import CAMERAS, check_render_size
 
 
@@ -118,7 +119,8 @@ def add_video_parser(subparsers: Any) -> argparse.ArgumentParser:
     p = subparsers.add_parser("video", help="write an MP4 of a lap of HEVLap-v0 (scene, HUD)")
     p.add_argument("--vehicle", default="thesis_neutral", help="bundled name or TOML path")
     p.add_argument("--track", default="reference", help="bundled name, JSON path or random:SEED")
-    p.add_argument("--policy", default="aecms", help="aecms, ecms, rule, dp, const:U or a saved SB3 model (.zip)")
+    p.add_argument("--policy", default="aecms",
+                   help=f"{', '.join(policy_names())} or a saved SB3 model (.zip)")
     p.add_argument("--chassis", default="mujoco", choices=["mujoco", "point"])
     p.add_argument("--objective", default="thesis", choices=["thesis", "endurance", "charge_sustaining"])
     p.add_argument("--laps", type=int, default=None, help="laps (default: the task's)")

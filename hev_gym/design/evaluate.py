@@ -22,7 +22,8 @@ if TYPE_CHECKING:
     from hev_gym.envs.evaluate import Policy
 
 POLICIES = ("aecms", "rule")
-"""Built-in policies; any other value is the path of a saved SB3 model (.zip)."""
+"""The registry's policies the design loop runs (:mod:`hev_gym.agents.registry`: causal, no
+tuning or solve per candidate); any other value is the path of a saved SB3 model (.zip)."""
 CHASSIS = ("point", "mujoco")
 
 UNBUILDABLE = "unbuildable"
@@ -71,18 +72,11 @@ def make_lap_env(design: VehicleDesign, alpha: float, chassis: str, track: str) 
 
 
 def make_policy(policy: str, env: Any) -> Policy:
-    """Return the policy object for ``policy`` (a built-in name or an SB3 model path)."""
-    if policy == "aecms":
-        from hev_gym.agents.aecms import AECMSPolicy
+    """Return the policy object for ``policy`` (a built-in name or an SB3 model path,
+    :func:`check_policy`), built by :func:`hev_gym.agents.registry.make_policy`."""
+    from hev_gym.agents.registry import make_policy as build
 
-        return AECMSPolicy(env)
-    if policy == "rule":
-        from hev_gym.agents.rule_based import RuleBasedPolicy
-
-        return RuleBasedPolicy(env)
-    from hev_gym.agents.sb3 import load_model
-
-    return load_model(check_policy(policy), env)
+    return build(check_policy(policy), env)
 
 
 def unbuildable_objective(base: str | Path | VehicleDesign, alpha: float, track: str = "reference") -> float:

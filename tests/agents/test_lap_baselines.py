@@ -5,11 +5,11 @@ from __future__ import annotations
 import gymnasium as gym
 import numpy as np
 import pytest
+from hev_gym.agents.aecms import AECMSPolicy
+from hev_gym.agents.ecms import ECMSPolicy, tune_ecms_for_task, tune_equivalence_factor
+from hev_gym.agents.rule_based import RuleBasedPolicy, best_bsfc_torque_line
 
 import hev_gym  # noqa: F401
-from hev_gym.agents.aecms import AECMSPolicy
-from hev_gym.agents.ecms import ECMSPolicy, split_inputs, tune_ecms_for_task, tune_equivalence_factor
-from hev_gym.agents.rule_based import RuleBasedPolicy, best_bsfc_torque_line
 from hev_gym.envs.evaluate import run_episode
 
 
@@ -82,7 +82,7 @@ def test_rule_based_is_electric_at_low_demand_and_charges_when_low():
     env = make()
     env.reset(seed=0)
     pol = RuleBasedPolicy(env)
-    inp = split_inputs(env)
+    inp = env.unwrapped.split_inputs()
     assert pol.split(**{**inp, "throttle_pedal": 0.01, "wheel_speed_rad_s": 20.0}) == 1.0
     # 20 rad/s in 1st gear: engine at ~3000 rpm, available
     low = pol.split(**{**inp, "gear": 1, "throttle_pedal": 0.05, "wheel_speed_rad_s": 20.0, "soc": 0.3})
