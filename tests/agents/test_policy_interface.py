@@ -295,3 +295,14 @@ def test_importing_a_baseline_or_the_registry_loads_no_sb3_or_torch():
     assert set(agents.__all__) <= set(dir(agents))
     with pytest.raises(AttributeError, match="no attribute"):
         _ = agents.NoSuchPolicy
+
+
+def test_every_caller_lists_registered_names():
+    from hev_gym.analysis import compare as compare_module
+    from hev_gym.apps import cli
+    from hev_gym.design import evaluate as design_evaluate
+
+    assert cli.LAP_POLICIES == policy_names()
+    assert set(cli.CYCLE_POLICIES) == {n for n in policy_names() if ":" not in n}
+    for name in (*design_evaluate.POLICIES, *compare_module.BASELINES, *compare_module.TRACK_BASELINES):
+        assert check_policy_name(name) == name
