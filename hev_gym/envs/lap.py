@@ -219,16 +219,13 @@ class HEVLapEnv(gym.Env):
         render_size: tuple[int, int] = (480, 360),
         decision_dt: float | None = None,
     ) -> None:
-        step = {} if dt is None else {"dt": dt}
-        if decision_dt is not None:
-            step["decision_dt"] = decision_dt
+        dt = resolve_dt(dt, decision_dt, DEFAULT_DT_S)
         self._init_kwargs = dict(
             vehicle=vehicle, track=track, control=control, chassis=chassis, objective=objective,
-            alpha=alpha, laps=laps, **step, inner_dt=inner_dt, soc_init=soc_init,
+            alpha=alpha, laps=laps, dt=dt, inner_dt=inner_dt, soc_init=soc_init,
             max_time_s=max_time_s, pace_kmh=pace_kmh, render_mode=render_mode,
             render_camera=render_camera, hud=hud, render_size=render_size,
         )
-        dt = resolve_dt(dt, decision_dt, DEFAULT_DT_S)
         validate_common(
             control=control, objective=objective, objectives=OBJECTIVES, alpha=alpha,
             soc_init=soc_init, dt=dt, inner_dt=inner_dt, max_dt_s=MAX_DT_S,

@@ -13,7 +13,12 @@ import numpy as np
 import pytest
 
 import hev_gym  # noqa: F401 - registers the env ids
-from hev_gym.components.vehicle import BUNDLED_VEHICLES, RENAMED_PARAMETERS, bundled_vehicle_path, load_vehicle
+from hev_gym.components.vehicle import (
+    BUNDLED_VEHICLES,
+    RENAMED_PARAMETERS,
+    bundled_vehicle_path,
+    load_vehicle,
+)
 from tests.architecture.naming import problem, problems_in_tree
 
 REPO = Path(__file__).resolve().parents[2]

@@ -73,9 +73,9 @@ def test_decision_dt_warns_naming_dt_and_gives_the_same_episode():
     assert len(a) == len(b) == 20
     for x, y in zip(a, b, strict=True):
         assert x["reward_terms"] == y["reward_terms"] and x["soc"] == y["soc"] and x["t_s"] == y["t_s"]
-    # the kwargs build the same env again, under the name the step length was given by
-    assert old.unwrapped.kwargs["decision_dt"] == 0.2 and "dt" not in old.unwrapped.kwargs
-    assert new.unwrapped.kwargs["dt"] == 0.2 and "decision_dt" not in new.unwrapped.kwargs
+    # the kwargs build the same env again, under the current name
+    for env in (old, new):
+        assert env.unwrapped.kwargs["dt"] == 0.2 and "decision_dt" not in env.unwrapped.kwargs
 
 
 def test_dt_and_decision_dt_together_are_an_error():
