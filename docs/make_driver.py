@@ -30,13 +30,13 @@ THESIS = {  # Part III, its own track: lap time [s] and total energy [MJ] (T18/T
 
 def lap(vehicle, chassis: str = "mujoco"):
     import gymnasium as gym
-    from hev_gym.agents.aecms import AECMSPolicy
+    from hev_gym.agents.registry import make_policy
 
     import hev_gym  # noqa: F401 - registers the env ids
     from hev_gym.envs.evaluate import run_episode
 
     env = gym.make("HEVLap-v0", vehicle=vehicle, chassis=chassis, objective="thesis")
-    row, trace = run_episode(env, AECMSPolicy(env), seed=0)
+    row, trace = run_episode(env, make_policy("aecms", env), seed=0)
     return row, trace, env
 
 

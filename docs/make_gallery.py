@@ -32,13 +32,13 @@ OUT = ROOT / "docs" / "gallery"
 
 def _env(chassis: str, camera: str, size=(480, 360)):
     import gymnasium as gym
-    from hev_gym.agents.aecms import AECMSPolicy
+    from hev_gym.agents.registry import make_policy
 
     import hev_gym  # noqa: F401 - registers the env ids
 
     env = gym.make("HEVLap-v0", chassis=chassis, objective="thesis", render_mode="rgb_array",
                    render_camera=camera, render_size=size)
-    return env, AECMSPolicy(env)
+    return env, make_policy("aecms", env)
 
 
 def _run(env, policy, seconds: float, every: int = 0) -> list[np.ndarray]:

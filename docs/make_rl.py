@@ -70,7 +70,7 @@ def _env(card: dict[str, Any], cycle: str) -> Any:
 
 def evaluate(runs: Path) -> dict[str, Any]:
     """Return the JSON of every run in ``runs`` on the four cycles (see the module doc)."""
-    from hev_gym.agents.aecms import AECMSPolicy
+    from hev_gym.agents.registry import make_policy
     from hev_gym.agents.sb3 import load_model
 
     from hev_gym.envs.evaluate import run_episode
@@ -83,7 +83,7 @@ def evaluate(runs: Path) -> dict[str, Any]:
                            "aecms": {}, "groups": {}}
     for c in CYCLES:
         env = _env({"env_kwargs": {"preview_s": 10, "control": "split"}}, c)
-        row, _ = run_episode(env, AECMSPolicy(env), seed=0)
+        row, _ = run_episode(env, make_policy("aecms", env), seed=0)
         pack = float(env.unwrapped.design.battery.energy_J)
         out["aecms"][c] = {"soc_corrected_fuel_L_per_100km": _corrected(row, pack, etas[c]),
                            "delta_soc": row["soc_end"] - row["soc_start"]}

@@ -24,7 +24,7 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
-from hev_gym.agents.aecms import AECMSPolicy  # noqa: E402
+from hev_gym.agents.registry import make_policy  # noqa: E402
 
 import hev_gym  # noqa: E402, F401
 from hev_gym.analysis.performance import run_performance  # noqa: E402
@@ -50,7 +50,7 @@ def evaluate(run_dir: Path, a: float) -> dict:
     v = design.build()
     info = v.info()
     env = make_lap_env(design, a, "mujoco", "reference")  # the design loop's own scoring env
-    lap, _ = run_episode(env, AECMSPolicy(env), seed=0)
+    lap, _ = run_episode(env, make_policy("aecms", env), seed=0)
     point = json.loads((run_dir / "best.json").read_text())
     perf = {k: (float(x) if math.isfinite(x) else None) for k, x in run_performance(v).items()}
     names = list(point["best"]["params"])
@@ -88,7 +88,7 @@ def main(out_root: str) -> None:
         own[name] = {"alpha": a}
         for chassis in ("point", "mujoco"):
             env = make_lap_env(design, a, chassis, "reference")
-            lap, _ = run_episode(env, AECMSPolicy(env), seed=0)
+            lap, _ = run_episode(env, make_policy("aecms", env), seed=0)
             own[name][chassis] = {k: lap[k] for k in ("FO", "lap_time_s", "energy_MJ", "completed")}
         info = design.build().info()
         own[name] |= {"ice_max_power_kW": info["ice"]["max_power_kW"], "etm_max_power_kW": info["etm"]["max_power_kW"],
