@@ -12,7 +12,7 @@ while (65) uses ``Ibat > 0`` for charge. We keep one convention everywhere
 (discharge positive), which is what (64) and every BMS text use; see
 ``docs/deviations/electric.md``.
 
-Energy accounting (for the lead's audit, (19)/(122)):
+Energy accounting (for the energy audit, (19)/(122)):
 ``electrochemical_power_W(I) == terminal_power_W(soc, I) + loss_W(soc, I)`` and
 ``loss_W == ohmic_loss_W + coulombic_loss_W``, with ``loss_W >= 0`` in both
 directions. ``electrochemical_power_W`` is the energy taken from (or stored in) the

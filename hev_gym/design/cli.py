@@ -1,6 +1,6 @@
 """``hev-gym optimize``: the design loop of Part II ch. 3 on the command line (SPEC §6).
 
-The lead's ``hev_gym.apps.cli`` wires it in with ``add_optimize_parser(subparsers)``; errors
+``hev_gym.apps.cli`` wires it in with ``add_optimize_parser(subparsers)``; errors
 are ValueError / ImportError with a one-line message, which ``main`` turns into exit 2.
 """
 
