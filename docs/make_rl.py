@@ -39,6 +39,9 @@ LABELS = {
     "cycle_ppo_charge_sustaining": "PPO, charge_sustaining reward (ablation)",
     "cycle_ppo_preview0": "PPO, no preview (ablation)",
     "cycle_ppo_k2": "PPO, actions scaled ×2 (`--action-scale 2`, σ0 = e^−0.5)",
+    "cycle_ppo_k2_preview0": "PPO ×2, no preview (ablation)",
+    "cycle_ppo_k2_preview30": "PPO ×2, preview 30 s (ablation)",
+    "cycle_ppo_k2_charge_sustaining": "PPO ×2, charge_sustaining reward (ablation)",
 }
 """The groups' names in the figure and the page (a group not listed is shown by its name)."""
 

@@ -65,7 +65,9 @@ def problem(name: str) -> str | None:
             allowed = EXPECTED[w]
             if suffix in allowed:
                 return None
-            return f"{name}: a {w} ends in {' or '.join('_' + a for a in allowed)}, not _{suffix}"
+            article = "an" if w[0] in "aeiou" else "a"
+            return (f"{name}: {article} {w} ends in {' or '.join('_' + a for a in allowed)}, "
+                    f"not _{suffix}")
         if w not in QUALIFIERS:
             return None
     return None
