@@ -1148,7 +1148,7 @@ def gearbox_figures() -> list[Figure]:
     w_up = gb.upshift_speed_rad_s(kt)
     w_dn = gb.downshift_speed_rad_s(kt, np.zeros_like(kt))
     up_half = float(_rpm(gb.upshift_speed_rad_s(0.5)))
-    rpm_e = np.linspace(d.idle_rpm, d.max_engine_rpm, 100)
+    rpm_e = np.linspace(d.idle_rpm, d.max_ice_rpm, 100)
     eta = gb.efficiency(rpm_e / _rpm(1.0), 1.0)
     # §13.1: "the transmission controller selects the gear ratio corresponding to the curve
     # just under" the (ωsh, kt) point: between the 2→3 and 3→4 lines at kt = 0.5, from 1st
@@ -1187,7 +1187,7 @@ def gearbox_figures() -> list[Figure]:
             f"2→3 and 3→4 lines selects gear {picked} from 1st (§13.1: the gear of the curve just under "
             f"the point, 3); (88) gives ηgb "
             f"{100 * float(eta[0]):.1f} % at {d.idle_rpm:g} rpm to {100 * float(eta[-1]):.1f} % at "
-            f"{d.max_engine_rpm:g} rpm.",
+            f"{d.max_ice_rpm:g} rpm.",
             draw,
         ),
     ]

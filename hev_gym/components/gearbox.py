@@ -109,7 +109,7 @@ class GearboxDesign:
     idle_rpm: float = 1000.0
     """ICE idle speed [rpm] (§11): the gear guard never leaves the engine below it when a
     lower gear exists. Wire it to the ICE design's idle speed."""
-    max_engine_rpm: float = 6000.0
+    max_ice_rpm: float = 6000.0
     """ICE speed limit [rpm] (50): the gear guard never exceeds it when a higher gear
     exists. Wire it to the ICE design's limit."""
 
@@ -135,8 +135,8 @@ class GearboxDesign:
         object.__setattr__(self, "ratios", ratios)
         require_range("gearbox.idle_rpm", self.idle_rpm, 0.0, None, low_open=True, unit="rpm")
         require_range(
-            "gearbox.max_engine_rpm",
-            self.max_engine_rpm,
+            "gearbox.max_ice_rpm",
+            self.max_ice_rpm,
             self.idle_rpm,
             None,
             low_open=True,
@@ -146,14 +146,14 @@ class GearboxDesign:
             "gearbox.min_shift_rpm",
             self.min_shift_rpm,
             self.idle_rpm,
-            self.max_engine_rpm,
+            self.max_ice_rpm,
             unit="rpm",
         )
         require_range(
             "gearbox.max_shift_rpm",
             self.max_shift_rpm,
             self.min_shift_rpm,
-            self.max_engine_rpm,
+            self.max_ice_rpm,
             low_open=True,
             unit="rpm",
         )
@@ -178,7 +178,7 @@ class GearboxDesign:
     @property
     def max_engine_speed_rad_s(self) -> float:
         """Return the ICE speed limit (50) [rad/s]."""
-        return self.max_engine_rpm * RPM_TO_RAD_S
+        return self.max_ice_rpm * RPM_TO_RAD_S
 
     def build(self) -> Gearbox:
         """Return the runtime gearbox for this design (cached per design)."""

@@ -183,7 +183,7 @@ class VehicleDesign:
                 "battery.total_cell_capacity_Ah": snapped_Ah,
                 # the shift schedule's speed guards are the engine's own limits
                 "gearbox.idle_rpm": self.ice.idle_rpm,
-                "gearbox.max_engine_rpm": self.ice.max_rpm,
+                "gearbox.max_ice_rpm": self.ice.max_rpm,
             }
         )
 
@@ -411,9 +411,10 @@ RENAMED_PARAMETERS = {
     "chassis.suspension_damping_rear_N_s_m": "chassis.suspension_damping_rear_Ns_m",  # old spelling
     "tire.radial_damping_N_s_m": "tire.radial_damping_Ns_m",  # old spelling
     "tire.rim_tire_inertia_kg_m2": "tire.rim_tire_inertia_kgm2",  # old spelling
+    "gearbox.max_engine_rpm": "gearbox.max_ice_rpm",  # old spelling
 }
-"""Dotted parameter names renamed to the unit-suffix convention (``docs/architecture.md``):
-{old: new}. The old spelling still works, in overrides and TOML files, with a
+"""Dotted parameter names renamed to the unit-suffix convention and the part names
+(``docs/architecture.md``): {old: new}. The old spelling still works, in overrides and TOML files, with a
 ``DeprecationWarning``, for one release."""
 
 

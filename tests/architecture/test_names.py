@@ -62,6 +62,9 @@ def test_bundled_toml_and_info_use_the_part_names():
         sections = {k for k, v in tomllib.loads(bundled_vehicle_path(name).read_text()).items()
                     if isinstance(v, dict)}
         assert sections <= set(PARTS), name
+    from hev_gym.components.vehicle import VehicleDesign
+
+    assert [n for n in VehicleDesign.parameter_names() if "engine" in n or "motor" in n] == []
     info = load_vehicle("thesis_neutral").build().info()
     assert {k for k, v in info.items() if isinstance(v, dict) and k != "mass_kg"} <= set(PARTS)
     assert set(info["mass_kg"]) - {"total", "chassis", "fuel"} <= set(PARTS)

@@ -53,7 +53,7 @@ BAD_VALUES = [
     ("omega1_rad_s", 0.0),
     ("omega1_rad_s", float("inf")),
     ("idle_rpm", 0.0),
-    ("max_engine_rpm", 900.0),
+    ("max_ice_rpm", 900.0),
 ]
 
 
