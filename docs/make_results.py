@@ -66,6 +66,28 @@ def _track(rows: list[dict]) -> list[str]:
     return parts
 
 
+def _cycle(rows: list[dict]) -> list[str]:
+    """Return the markdown of one stored cycle comparison (ranked by the env's return)."""
+    r0 = rows[0]
+    parts = [
+        f"**{r0['vehicle']} on cycle {r0['cycle']}** (HEVCycle-v0, `{r0.get('objective', 'charge_sustaining')}` "
+        f"reward), ranked by the env's return; SOC corrected at "
+        f"η = {r0['soc_correction_efficiency']:.3f} ({r0['soc_correction_source']})",
+        "",
+        "| rank | policy | return | fuel g | SOC end | SOC-corrected L/100 km | gap to DP % | vs DP at the same final SOC % |",
+        "|---:|---|---:|---:|---:|---:|---:|---:|",
+    ]
+    ranked = sorted(rows, key=lambda r: -r["return"])
+    for i, r in enumerate(ranked, start=1):
+        parts.append(
+            f"| {i} | {_name(r['policy'])} | {r['return']:.1f} | {r['fuel_g']:.1f} | "
+            f"{r['soc_end']:.4f} | {_corrected(r)} | {_fmt(r['gap_to_dp_pct'], '+.2f')} | "
+            f"{_fmt(r.get('gap_to_dp_bound_pct'), '+.2f')} |"
+        )
+    parts.append("")
+    return parts
+
+
 def _driver() -> list[str]:
     """Return the markdown of the racing driver's study (``docs/make_driver.py``)."""
     path = RESULTS / "driver.json"
@@ -107,35 +129,8 @@ def render() -> str:
             parts += _track(json.loads(path.read_text()))
     for stem in ORDER:
         path = RESULTS / f"{stem}.json"
-        if not path.exists():
-            continue
-        rows = json.loads(path.read_text())
-        lap = "track" in rows[0]
-        where = f"track `{stem}` (HEVLap-v0, MuJoCo)" if lap else f"cycle {stem} (HEVCycle-v0)"
-        eta = rows[0].get("soc_correction_efficiency")
-        src = rows[0].get("soc_correction_source")
-        parts.append(f"**{rows[0]['vehicle']} on {where}**, SOC corrected at η = {eta:.3f} ({src})")
-        parts.append("")
-        head = "| policy | fuel g | SOC end | SOC-corrected L/100 km | gap to DP % |"
-        sep = "|---|---:|---:|---:|---:|"
-        if lap:
-            head += " lap time s | FO |"
-            sep += "---:|---:|"
-        else:
-            head += " vs DP at the same final SOC % |"
-            sep += "---:|"
-        parts += [head, sep]
-        for r in rows:
-            line = (
-                f"| {_name(r['policy'])} | {r['fuel_g']:.1f} | {r['soc_end']:.4f} | "
-                f"{_corrected(r)} | {_fmt(r['gap_to_dp_pct'], '+.2f')} |"
-            )
-            if lap:
-                line += f" {_fmt(r.get('lap_time_s'), '.2f')} | {r['FO']:.2f} |"
-            else:
-                line += f" {_fmt(r.get('gap_to_dp_bound_pct'), '+.2f')} |"
-            parts.append(line)
-        parts.append("")
+        if path.exists():
+            parts += _cycle(json.loads(path.read_text()))
     parts += _driver()
     parts += _agents()
     return "\n".join(parts).rstrip() + "\n"

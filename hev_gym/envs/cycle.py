@@ -414,6 +414,7 @@ def cycle_result_row(env: HEVCycleEnv, info: dict[str, Any], wall_s: float) -> d
         "speed_rmse_kmh": float(info["speed_rmse_kmh"]),
         "soc_corrected_fuel_L_per_100km": fuel_L_per_100km(corrected, dist),
         "wheel_positive_MJ": float(e["wheel_positive"][0]) / 1e6,
+        "objective": env.objective,
     }
 
 
