@@ -18,7 +18,7 @@ ROW_KEYS = {
     "FO", "alpha", "sim_s", "wall_s", "realtime_factor", "speed_rmse_kmh",
     "soc_corrected_fuel_L_per_100km", "wheel_positive_MJ", "gap_to_dp_pct",
     "soc_correction_efficiency", "soc_correction_source", "dp_bound_g", "gap_to_dp_bound_pct",
-    "return", "delta_soc",
+    "return", "delta_soc", "objective",
 }
 
 

@@ -111,7 +111,7 @@ def write_run_record(env: Any, row: dict[str, Any], trace: dict[str, np.ndarray]
                      prefix: str) -> Path:
     """Write one lap or cycle run (row, trace, track or cycle, maps) as
     ``{prefix}_{policy}.lap.json`` / ``.cycle.json`` in ``out``; return the path."""
-    kind = "lap" if hasattr(env.unwrapped, "track") else "cycle"
+    kind = "lap" if env.unwrapped.env_id == "HEVLap-v0" else "cycle"
     record = {"kind": kind, "vehicle": env.unwrapped.design.name, "row": row,
               "trace": _trace_record(trace), **_where(env), "maps": vehicle_maps(env.unwrapped.vehicle)}
     policy = Path(row["policy"]).stem if str(row["policy"]).endswith(".zip") else str(row["policy"])

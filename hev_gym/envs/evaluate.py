@@ -61,7 +61,7 @@ def run_episode(env: Any, policy: Policy, seed: int | None = 0) -> tuple[dict[st
 def result_row(env: Any, info: dict[str, Any], wall_s: float, episode_return: float) -> dict[str, Any]:
     """Return the ``lap --json`` / ``cycle --json`` row of SPEC §6 from the last info, with
     the env's undiscounted ``return``."""
-    if hasattr(env, "result_row"):  # HEVCycle-v0 builds its own row (cycle, speed RMSE)
+    if env.env_id == "HEVCycle-v0":  # the cycle env builds its own row (cycle, speed RMSE)
         row = env.result_row(info, wall_s, episode_return)
         row["return"] = float(episode_return)
         return row
