@@ -34,16 +34,23 @@ FIGURE = ROOT / "docs" / "gallery" / "rl_learning_curves.png"
 PAGE = ROOT / "docs" / "rl.md"
 CYCLES = ("WLTC", "UDDS", "HWFET", "NEDC")
 LABELS = {
+    "cycle_ppo_k2": "PPO, actions scaled ×2 (`--action-scale 2`, σ0 = e^−0.5)",
     "cycle_ppo": "PPO (soc_corrected reward, preview 10 s)",
     "cycle_sac": "SAC (soc_corrected reward, preview 10 s)",
     "cycle_ppo_charge_sustaining": "PPO, charge_sustaining reward (ablation)",
     "cycle_ppo_preview0": "PPO, no preview (ablation)",
-    "cycle_ppo_k2": "PPO, actions scaled ×2 (`--action-scale 2`, σ0 = e^−0.5)",
     "cycle_ppo_k2_preview0": "PPO ×2, no preview (ablation)",
     "cycle_ppo_k2_preview30": "PPO ×2, preview 30 s (ablation)",
     "cycle_ppo_k2_charge_sustaining": "PPO ×2, charge_sustaining reward (ablation)",
 }
-"""The groups' names in the figure and the page (a group not listed is shown by its name)."""
+"""The groups' names in the figure and the page, in the order shown (a group not listed is
+shown by its name, after them)."""
+
+
+def _ordered(groups: dict[str, Any]) -> dict[str, Any]:
+    """Return the groups in :data:`LABELS`' order, the others after them by name."""
+    rank = {name: i for i, name in enumerate(LABELS)}
+    return {k: groups[k] for k in sorted(groups, key=lambda k: (rank.get(k, len(rank)), k))}
 
 
 def _group(name: str) -> tuple[str, int]:
@@ -138,7 +145,7 @@ def figure(data: dict[str, Any], path: Path = FIGURE) -> Path:
     import matplotlib.pyplot as plt
 
     fig, axes = plt.subplots(1, 2, figsize=(11, 4), sharey=True)
-    for gi, g in enumerate(data["groups"].values()):
+    for gi, g in enumerate(_ordered(data["groups"]).values()):
         color = f"C{gi}"
         curves = [r["curve"] for r in g["runs"] if r["curve"]]
         if not curves:
@@ -198,7 +205,7 @@ def render(data: dict[str, Any]) -> str:
         "| A-ECMS | – | " + " | ".join(
             f"{a[c]['soc_corrected_fuel_L_per_100km']:.3f}" for c in data["cycles"]) + " | – | – |",
     ]
-    for g in data["groups"].values():
+    for g in _ordered(data["groups"]).values():
         steps = np.mean([r["timesteps"] for r in g["runs"]])
         wall = np.mean([r["training_wall_time_s"] for r in g["runs"]]) / 60.0
         lines.append(f"| {g['label']} | {len(g['runs'])} | "
@@ -207,7 +214,7 @@ def render(data: dict[str, Any]) -> str:
     lines += ["", "Each seed:", "",
               "| run | " + " | ".join(data["cycles"]) + " | steps | wall [min] | saved model |",
               "|---|" + "---:|" * len(data["cycles"]) + "---:|---:|---|"]
-    for g in data["groups"].values():
+    for g in _ordered(data["groups"]).values():
         for r in g["runs"]:
             lines.append(f"| `{r['name']}` | " + " | ".join(
                 f"{r['cycles'][c]['soc_corrected_fuel_L_per_100km']:.3f}" for c in data["cycles"])

@@ -83,7 +83,8 @@ def test_compare_gives_one_row_of_several_training_seeds(tmp_path):
     b = tmp_path / "other_seed.zip"
     shutil.copy(a, b)
     card = json.loads(a.with_suffix(".json").read_text())
-    card["vec_normalize"]["obs_mean"][5] += 0.05  # another "seed": the same net sees SOC shifted
+    # another "seed": the same net sees the follower's pedal shifted (one std of its statistics)
+    card["vec_normalize"]["obs_mean"][card["obs_names"].index("follower_pedal")] += 1.0
     b.with_suffix(".json").write_text(json.dumps(card))
     group = f"{a}+{b}"
     rows = compare("thesis_neutral", cycle=SHORT_CYCLE, policies=["aecms", str(a), str(b), group])
