@@ -578,18 +578,7 @@ INFO_FIELDS = (
 """Columns of :func:`info_rows` (units in the names; ``gear`` whole, ``esp_active`` 0/1)."""
 
 OBS_SLOTS = (
-    "speed_m_s",
-    "accel_m_s2",
-    "soc",
-    "soc_error",
-    "throttle",
-    "brake",
-    "gear",
-    "ice_speed_frac",
-    "thermal_max_kNm",
-    "electric_max_kNm",
-    "winding_frac",
-    "magnet_frac",
+    *pk.SHARED_OBS_SLOTS,
     "target_speed_m_s",
     "target_accel_m_s2",
     "speed_error_m_s",
@@ -604,7 +593,7 @@ winding and magnet temperatures over their limits, the target speed and its acce
 over the env step, the speed error (target − speed), t/T (≤ 1), the follower's pedal for
 the coming step; from :data:`O_PREVIEW` on, the target speed at each preview time ahead."""
 (
-    O_SPEED, O_ACCEL, O_SOC, O_SOC_ERROR, O_THROTTLE, O_BRAKE, O_GEAR, O_ENGINE_SPEED_FRAC,
+    O_SPEED, O_ACCEL, O_SOC, O_SOC_ERROR, O_THROTTLE_PEDAL, O_BRAKE_PEDAL, O_GEAR, O_ICE_SPEED_FRAC,
     O_THERMAL_MAX, O_ELECTRIC_MAX, O_WINDING_FRAC, O_MAGNET_FRAC, O_TARGET_SPEED,
     O_TARGET_ACCEL, O_SPEED_ERROR, O_PROGRESS, O_FOLLOWER_PEDAL, O_PREVIEW,
 ) = range(len(OBS_SLOTS))
@@ -634,10 +623,10 @@ def observe_rows(
         raw[O_SPEED_ERROR] = target - v
         raw[O_SOC] = S[c, S_SOC]
         raw[O_SOC_ERROR] = S[c, S_SOC] - pt.psd_soc_ref
-        raw[O_THROTTLE] = S[c, S_THROTTLE]
-        raw[O_BRAKE] = S[c, S_BRAKE]
+        raw[O_THROTTLE_PEDAL] = S[c, S_THROTTLE]
+        raw[O_BRAKE_PEDAL] = S[c, S_BRAKE]
         raw[O_GEAR] = S[c, S_GEAR]
-        raw[O_ENGINE_SPEED_FRAC] = S[c, S_ENGINE_SPEED] / max_engine_speed_rad_s
+        raw[O_ICE_SPEED_FRAC] = S[c, S_ENGINE_SPEED] / max_engine_speed_rad_s
         raw[O_THERMAL_MAX] = S[c, S_CT_MAX] / 1000.0
         raw[O_ELECTRIC_MAX] = S[c, S_CE_MAX] / 1000.0
         raw[O_WINDING_FRAC] = S[c, S_WINDING] / winding_limit_C

@@ -304,18 +304,7 @@ def point_steps(
 
 
 OBS_SLOTS = (
-    "speed_m_s",
-    "accel_m_s2",
-    "soc",
-    "soc_error",
-    "throttle",
-    "brake",
-    "gear",
-    "ice_speed_frac",
-    "thermal_max_kNm",
-    "electric_max_kNm",
-    "winding_frac",
-    "magnet_frac",
+    *pk.SHARED_OBS_SLOTS,
     "roadside_m",
     "lateral_m",
     "lap_progress",
@@ -328,7 +317,7 @@ the winding and magnet temperatures over their limits, Lrs, the lateral error, t
 covered over the laps' length; from :data:`O_CURVATURE` on, the road curvature at each
 look-ahead distance."""
 (
-    O_SPEED, O_ACCEL, O_SOC, O_SOC_ERROR, O_THROTTLE, O_BRAKE, O_GEAR, O_ENGINE_SPEED_FRAC,
+    O_SPEED, O_ACCEL, O_SOC, O_SOC_ERROR, O_THROTTLE_PEDAL, O_BRAKE_PEDAL, O_GEAR, O_ICE_SPEED_FRAC,
     O_THERMAL_MAX, O_ELECTRIC_MAX, O_WINDING_FRAC, O_MAGNET_FRAC, O_ROADSIDE, O_LATERAL,
     O_PROGRESS, O_CURVATURE,
 ) = range(len(OBS_SLOTS))
@@ -351,10 +340,10 @@ def observe(
     raw[O_ACCEL] = L[L_ACCEL]
     raw[O_SOC] = soc
     raw[O_SOC_ERROR] = soc - soc_ref
-    raw[O_THROTTLE] = L[L_THROTTLE]
-    raw[O_BRAKE] = L[L_BRAKE]
+    raw[O_THROTTLE_PEDAL] = L[L_THROTTLE]
+    raw[O_BRAKE_PEDAL] = L[L_BRAKE]
     raw[O_GEAR] = P[pk.P_GEAR]
-    raw[O_ENGINE_SPEED_FRAC] = flows[pk.F_ENGINE_SPEED] / max_engine_speed_rad_s if has_flows else 0.0
+    raw[O_ICE_SPEED_FRAC] = flows[pk.F_ENGINE_SPEED] / max_engine_speed_rad_s if has_flows else 0.0
     raw[O_THERMAL_MAX] = flows[pk.F_THERMAL_MAX] / 1000.0 if has_flows else 0.0
     raw[O_ELECTRIC_MAX] = flows[pk.F_ELECTRIC_MAX] / 1000.0 if has_flows else 0.0
     raw[O_WINDING_FRAC] = L[L_WINDING] / lc.winding_limit_C

@@ -311,6 +311,27 @@ def battery_current_limits_A(tb: PowertrainTables, soc: float, dt: float) -> tup
     return (i_dis if i_dis <= m else m), (i_chg if i_chg <= m else m)
 
 
+# --------------------------------------------------------------------------- observations
+
+SHARED_OBS_SLOTS = (
+    "speed_m_s",
+    "accel_m_s2",
+    "soc",
+    "soc_error",
+    "throttle_pedal",
+    "brake_pedal",
+    "gear",
+    "ice_speed_frac",
+    "thermal_max_kNm",
+    "electric_max_kNm",
+    "winding_frac",
+    "magnet_frac",
+)
+"""The first raw observation slots of both envs' kernels (``kernels.lap.OBS_SLOTS``,
+``kernels.cycle.OBS_SLOTS``): the car's speed and acceleration and what a powertrain
+controller reads on the CAN bus."""
+
+
 # --------------------------------------------------------------------------- path limits
 
 PathLimits = namedtuple("PathLimits", (

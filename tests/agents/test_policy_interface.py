@@ -152,6 +152,7 @@ def test_make_policy_builds_every_registered_name():
             member = "const:0.3" if name == "const:U" else name
             pol = make_policy(member, env, **_options(name, env.unwrapped.env_id))
             assert isinstance(pol, cls) and callable(pol.predict), name
+    # exact: each option is stored as given (bit-identity is the point)
     assert make_policy("ecms", cycle).s == 2.5  # the CLI's default
     assert make_policy("ecms", cycle, s=3.0).s == 3.0
     assert make_policy("const:-0.5", cycle).u == -0.5

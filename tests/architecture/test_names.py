@@ -112,4 +112,4 @@ def test_an_old_spelling_in_a_toml_file_still_loads(tmp_path):
     path = tmp_path / "old.toml"
     path.write_text(text)
     with pytest.warns(DeprecationWarning, match="radial_damping_Ns_m"):
-        assert load_vehicle(path).tire.radial_damping_Ns_m == 1234.0
+        assert load_vehicle(path).tire.radial_damping_Ns_m == 1234.0  # exact: stored as written

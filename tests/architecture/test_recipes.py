@@ -62,6 +62,6 @@ def test_adding_a_component_parameter_touches_one_file(tmp_path):
                          text=True, cwd=tmp_path, timeout=300)
     assert run.returncode == 0, run.stderr
     out = json.loads(run.stdout.strip().splitlines()[-1])
-    assert out["in_names"] and out["override"] == 1.2 and out["toml"] == 1.1  # values as written
+    assert out["in_names"] and out["override"] == 1.2 and out["toml"] == 1.1  # exact: values stored as written
     assert "aero.wing_endplate_factor" in out["error"] and "7" in out["error"]
     assert len(out["row"]) == 1 and "[0.5, 2]" in out["row"][0].replace("2.0", "2") and "recipe example" in out["row"][0]

@@ -245,8 +245,8 @@ def test_esp_kernel_reproduces_the_reference():
 def test_esp_tables_are_the_design_and_the_wheel_caps():
     t = ESP.tables
     # the tables carry the design's numbers unchanged: bit identity is the point here
-    assert t.esp_enabled == 1.0 and t.esp_gain_Nms_rad == 2000.0
+    assert t.esp_enabled == 1.0 and t.esp_gain_Nms_rad == 2000.0  # exact: flag and gain copied as given
     assert t.esp_cap_front_Nm == min(1500.0, BR.max_front_per_wheel_Nm)
     assert t.esp_cap_rear_Nm == min(1500.0, 0.5 * BR.max_rear_axle_Nm)
     assert np.isnan(t.split_mode)  # the differential's half is not the brakes'
-    assert BrakesDesign(esp_enabled=False).build().esp.tables.esp_enabled == 0.0
+    assert BrakesDesign(esp_enabled=False).build().esp.tables.esp_enabled == 0.0  # exact: a 0/1 flag

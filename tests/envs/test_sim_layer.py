@@ -49,8 +49,8 @@ def episode(env, action):
 def test_dt_is_the_step_length_of_both_envs():
     lap_env = lap(objective="thesis", dt=0.2)
     cyc = gym.make("HEVCycle-v0", cycle=SHORT, dt=2.0)
-    assert lap_env.unwrapped.dt == 0.2 and lap_env.unwrapped.decision_dt == 0.2
-    assert cyc.unwrapped.dt == 2.0
+    assert lap_env.unwrapped.dt == 0.2 and lap_env.unwrapped.decision_dt == 0.2  # exact: the step length is stored as given
+    assert cyc.unwrapped.dt == 2.0  # exact: as given
     _, info0 = lap_env.reset(seed=0)
     lap_env.step(np.zeros(1, dtype=np.float32))
     assert lap_env.unwrapped.t_s == pytest.approx(0.2, abs=1e-12)
@@ -67,7 +67,7 @@ def test_decision_dt_warns_naming_dt_and_gives_the_same_episode():
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         new = lap(objective="thesis", dt=0.2, max_time_s=4.0)
-    assert old.unwrapped.decision_dt == new.unwrapped.dt == 0.2
+    assert old.unwrapped.decision_dt == new.unwrapped.dt == 0.2  # exact: as given
     a = episode(old, [0.3])
     b = episode(new, [0.3])
     assert len(a) == len(b) == 20
