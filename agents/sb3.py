@@ -27,16 +27,22 @@ class NormalizedPolicy:
     """An SB3 model behind the observation normalisation of VecNormalize.
 
     ``predict`` maps obs to clip((obs − mean)/√(var + ε), ±clip) and calls the model's
-    ``predict``; with no statistics it passes the obs through unchanged.
+    ``predict``; with no statistics it passes the obs through unchanged. With ``obs_index``
+    it first takes those entries of the env's observation (a model trained on some of the
+    env's terms, or before a term was added: :func:`load_model` matches them by name).
 
     Attributes:
         model: the SB3 model (PPO or SAC).
         card: the model's card (empty when none was found).
+        obs_index: the env's observation entries the model reads, in its order (None: all).
     """
 
-    def __init__(self, model: Any, stats: dict[str, Any] | None = None, card: dict[str, Any] | None = None) -> None:
+    def __init__(self, model: Any, stats: dict[str, Any] | None = None,
+                 card: dict[str, Any] | None = None,
+                 obs_index: list[int] | None = None) -> None:
         self.model = model
         self.card = dict(card or {})
+        self.obs_index = None if obs_index is None else np.asarray(obs_index, dtype=np.intp)
         self.observation_space = model.observation_space
         self.action_space = model.action_space
         if stats:
@@ -50,6 +56,8 @@ class NormalizedPolicy:
     def normalize(self, obs: Any) -> np.ndarray:
         """Return the observation as the model saw it during training (float32)."""
         o = np.asarray(obs, dtype=np.float64)
+        if self.obs_index is not None:
+            o = o[..., self.obs_index]
         if self.obs_mean is None:
             return o.astype(np.float32)
         return np.clip((o - self.obs_mean) / self.obs_std, -self.clip_obs, self.clip_obs).astype(np.float32)
@@ -82,7 +90,10 @@ def load_model(path: str | Path, env: Any = None) -> Any:
 
     With a card (``NAME.json``) beside the file, the result is a :class:`NormalizedPolicy`
     that applies the stored observation normalisation; without one, the bare SB3 model.
-    If ``env`` is given, its observation and action shapes must match the model's.
+    If ``env`` is given, its observation and action shapes must match the model's; where
+    the card's ``obs_names`` differ from the env's (a model trained without some of the
+    env's terms, ``train.py --drop-obs``, or before a term was added) the policy reads the
+    card's entries from the env's observation by name.
 
     Raises:
         ValueError: naming the file, when it is missing, not an SB3 PPO/SAC model, or does
@@ -108,9 +119,19 @@ def load_model(path: str | Path, env: Any = None) -> Any:
             errors.append(f"{algo.__name__}: {e}")
     if model is None:
         raise ValueError(f"{path}: not a loadable PPO/SAC model ({'; '.join(errors)})")
+    obs_index = None
+    env_names = list(getattr(getattr(env, "unwrapped", env), "obs_names", None) or [])
+    card_names = list(card.get("obs_names") or []) if card else []
+    if env is not None and card_names and env_names and card_names != env_names:
+        missing = [n for n in card_names if n not in env_names]
+        if missing:
+            raise ValueError(f"{path}: the model reads {missing}, which the env does not "
+                             f"observe (it observes {env_names})")
+        obs_index = [env_names.index(n) for n in card_names]
     if env is not None:
         for what, mine, theirs in (
-            ("observation", model.observation_space.shape, env.observation_space.shape),
+            ("observation", model.observation_space.shape,
+             (len(obs_index),) if obs_index is not None else env.observation_space.shape),
             ("action", model.action_space.shape, env.action_space.shape),
         ):
             if tuple(mine) != tuple(theirs):
@@ -121,7 +142,7 @@ def load_model(path: str | Path, env: Any = None) -> Any:
                 )
     if card is None:
         return model
-    return NormalizedPolicy(model, card.get("vec_normalize"), card)
+    return NormalizedPolicy(model, card.get("vec_normalize"), card, obs_index)
 
 
 def vecnormalize_path(model_path: str | Path) -> Path:

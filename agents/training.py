@@ -14,7 +14,8 @@ here so tests can import it. One run writes into ``OUT``:
 Vectorisation: ``HEVCycle-v0`` trains on the numpy-batched
 :class:`hev_gym.envs.vector.HEVCycleVectorEnv` through :class:`BatchedVecEnv` (an SB3
 ``VecEnv`` adapter; the physics of the N cars is one array step), ``HEVLap-v0`` on a
-``SubprocVecEnv`` of ``Monitor``-wrapped single envs (``DummyVecEnv`` when K = 1).
+``DummyVecEnv`` of ``Monitor``-wrapped single envs (``--subproc``: a ``SubprocVecEnv``), each
+on its own training track with ``--tracks``.
 """
 
 from __future__ import annotations
@@ -172,16 +173,22 @@ def make_batched_vec_env(env_kwargs: dict[str, Any], n_envs: int) -> Any:
     return VecMonitor(BatchedVecEnv(inner, stagger=True))
 
 
-def make_training_vec_env(env_id: str, env_kwargs: dict[str, Any], n_envs: int, seed: int) -> Any:
-    """Return the SB3 VecEnv for training: batched cars (cycle) or Subproc/Dummy (lap)."""
+def make_training_vec_env(
+    env_id: str, env_kwargs: dict[str, Any], n_envs: int, seed: int,
+    tracks: Sequence[str] | None = None, subproc: bool = False,
+) -> Any:
+    """Return the SB3 VecEnv for training: batched cars (cycle), or for the lap a
+    ``DummyVecEnv`` (``SubprocVecEnv`` with ``subproc``) of single envs, sub-env i on
+    ``tracks[i % len(tracks)]`` when ``tracks`` are given (else ``env_kwargs``'s track)."""
     from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
 
     if env_id == "HEVCycle-v0":
         venv = make_batched_vec_env(env_kwargs, n_envs)
         venv.seed(seed)
         return venv
-    fns = [_lap_factory(env_kwargs, seed, i) for i in range(n_envs)]
-    if n_envs == 1:
+    fns = [_lap_factory({**env_kwargs, **({"track": tracks[i % len(tracks)]} if tracks else {})},
+                        seed, i) for i in range(n_envs)]
+    if n_envs == 1 or not subproc:
         return DummyVecEnv(fns)
     return SubprocVecEnv(fns)
 
@@ -305,7 +312,12 @@ def _soc_shaping_class():
         """Potential-based shaping (Ng, Harada & Russell 1999) of the charge-sustaining reward.
 
         Φ(s) = −k·|SOC − SOC_init|: the env's own terminal SOC penalty, as if the episode
-        ended now. Each step adds γs·Φ(s′) − Φ(s) (Φ = 0 after a terminal state; a truncated
+        ended now; or, with a ``floor`` (HEVLap-v0's endurance stint), Φ(s) = k·(SOC − floor):
+        the charge above the floor, valued at a price the task's per-step price leaves out
+        (the floor binds, so the charge is dearer than 2.5·Ee/LHV says); with a
+        ``progress_index`` as well, Φ(s) = k·(SOC − floor)·(1 − p), p the stint's progress:
+        the value fades to 0 at the end, where a charge left over is worth nothing, and the
+        training price of the charge falls from s to 2.5 over the stint. Each step adds γs·Φ(s′) − Φ(s) (Φ = 0 after a terminal state; a truncated
         step uses its terminal observation), so the undiscounted return changes by −Φ(s₀) = 0
         and the undiscounted optimum is that of the env's reward; the penalty that the env
         pays once at the end is spread over the episode, where PPO can assign it. Reads the
@@ -319,9 +331,12 @@ def _soc_shaping_class():
         """
 
         def __init__(
-            self, venv: Any, soc_index: int, soc_init: float, weight_g: float, gamma: float
+            self, venv: Any, soc_index: int, soc_init: float, weight_g: float, gamma: float,
+            floor: float | None = None, progress_index: int | None = None,
         ) -> None:
             super().__init__(venv)
+            self.floor = None if floor is None else float(floor)
+            self.progress_index = progress_index
             self.soc_index = int(soc_index)
             self.soc_init = float(soc_init)
             self.weight_g = float(weight_g)
@@ -329,7 +344,14 @@ def _soc_shaping_class():
             self._phi = np.zeros(self.num_envs)
 
         def _potential(self, obs: np.ndarray) -> np.ndarray:
-            return -self.weight_g * np.abs(np.asarray(obs)[..., self.soc_index] - self.soc_init)
+            soc = np.asarray(obs)[..., self.soc_index]
+            if self.floor is not None:
+                phi = self.weight_g * (soc - self.floor)
+                if self.progress_index is not None:
+                    p = np.clip(np.asarray(obs)[..., self.progress_index], 0.0, 1.0)
+                    phi = phi * (1.0 - p)
+                return phi
+            return -self.weight_g * np.abs(soc - self.soc_init)
 
         def reset(self):
             obs = self.venv.reset()
@@ -351,10 +373,54 @@ def _soc_shaping_class():
 
 
 def SOCPotentialShaping(  # noqa: N802
-    venv: Any, soc_index: int, soc_init: float, weight_g: float, gamma: float
+    venv: Any, soc_index: int, soc_init: float, weight_g: float, gamma: float,
+    floor: float | None = None, progress_index: int | None = None,
 ) -> Any:
     """Return ``venv`` with the potential-based SOC shaping of :func:`_soc_shaping_class`."""
-    return _soc_shaping_class()(venv, soc_index, soc_init, weight_g, gamma)
+    return _soc_shaping_class()(venv, soc_index, soc_init, weight_g, gamma, floor,
+                                progress_index)
+
+
+def margin_potential_weight_g(env: Any, price_s: float) -> float:
+    """Return k [g per unit SOC] of the endurance shaping Φ = k·(SOC − floor): the charge
+    priced at ``price_s`` less the task's own 2.5 (the fuel energy per joule of pack energy)."""
+    from hev_gym.core.constants import GASOLINE_LHV_J_KG
+    from hev_gym.sim.rewards import CHARGE_SUSTAINING_S
+
+    u = env.unwrapped
+    return (float(price_s) - CHARGE_SUSTAINING_S) * u.design.battery.energy_J / GASOLINE_LHV_J_KG * 1000.0
+
+
+def _obs_select_class():
+    from gymnasium import spaces
+    from stable_baselines3.common.vec_env.base_vec_env import VecEnvWrapper
+
+    class _ObsSelect(VecEnvWrapper):
+        """Hands the agent only the observation entries ``index`` (an ablation that drops
+        terms; the terminal observations of ended sub-envs too)."""
+
+        def __init__(self, venv: Any, index: Sequence[int]) -> None:
+            self.index = np.asarray(index, dtype=np.intp)
+            box = venv.observation_space
+            space = spaces.Box(box.low[self.index], box.high[self.index], dtype=box.dtype)
+            super().__init__(venv, observation_space=space)
+
+        def reset(self):
+            return self.venv.reset()[:, self.index]
+
+        def step_wait(self):
+            obs, rewards, dones, infos = self.venv.step_wait()
+            for i in np.flatnonzero(dones):
+                if "terminal_observation" in infos[i]:
+                    infos[i]["terminal_observation"] = infos[i]["terminal_observation"][self.index]
+            return obs[:, self.index], rewards, dones, infos
+
+    return _ObsSelect
+
+
+def ObsSelect(venv: Any, index: Sequence[int]) -> Any:  # noqa: N802 - SB3 is imported lazily
+    """Return ``venv`` handing the agent only the observation entries ``index``."""
+    return _obs_select_class()(venv, index)
 
 
 def _action_scale_class():
@@ -453,7 +519,7 @@ def _eval_row_summary(row: dict[str, Any]) -> dict[str, Any]:
 
 
 def _make_eval_callback(env_id, env_kwargs, eval_freq, out_dir: Path, name: str, verbose: int,
-                        action_scale: float = 1.0):
+                        action_scale: float = 1.0, obs_index: list[int] | None = None):
     from hev_gym.agents.registry import make_policy
     from hev_gym.agents.sb3 import NormalizedPolicy
     from stable_baselines3.common.callbacks import BaseCallback
@@ -489,7 +555,7 @@ def _make_eval_callback(env_id, env_kwargs, eval_freq, out_dir: Path, name: str,
         def evaluate(self) -> dict[str, Any]:
             vecnorm = self.model.get_vec_normalize_env()
             stats = _normalizer_stats(vecnorm) if vecnorm is not None else None
-            policy = NormalizedPolicy(self.model, stats)
+            policy = NormalizedPolicy(self.model, stats, obs_index=obs_index)
             if action_scale != 1.0:
                 policy = _ScaledPolicy(policy, action_scale)
             row, _ = run_episode(self.env, policy, seed=0)
@@ -594,6 +660,11 @@ def train(
     max_wall_s: float | None = None,
     soc_shaping: bool = False,
     action_scale: float = 1.0,
+    shaping_price: float | None = None,
+    shaping_fade: bool = False,
+    tracks: Sequence[str] | None = None,
+    subproc: bool = False,
+    drop_obs: Sequence[str] | None = None,
     verbose: int = 0,
 ) -> dict[str, Any]:
     """Return the card of a finished training run (also written to ``OUT/NAME.json``).
@@ -621,6 +692,18 @@ def train(
         action_scale: k ≥ 1; the env gets clip(k·a) (:func:`ActionScale`), and every saved
             model has k folded into its policy (:func:`fold_action_scale`; PPO only), so it
             loads and acts with plain ``PPO.load``. The checkpoints are saved unfolded.
+        shaping_price: with ``soc_shaping`` on the lap's ``endurance`` stint: the price s
+            (> 2.5) at which the shaping values the charge above the floor
+            (:func:`margin_potential_weight_g`).
+        shaping_fade: with ``shaping_price``: the value fades with the stint's progress
+            (Φ = k·(SOC − floor)·(1 − p)).
+        tracks: the lap's training tracks, one per sub-env in turn (the evaluation runs on
+            ``env_kwargs``'s track); None: ``env_kwargs``'s for all.
+        subproc: the lap's sub-envs in a ``SubprocVecEnv`` (default ``DummyVecEnv``: on a
+            few cores the single env is faster than the pipes to a process).
+        drop_obs: observation terms the agent does not see (an ablation, :func:`ObsSelect`);
+            the card's ``obs_names`` lists the ones it does, and
+            :func:`hev_gym.agents.sb3.load_model` reads them from the env by name.
 
     Raises:
         TrainingError: a bad argument (one-line message).
@@ -656,17 +739,58 @@ def train(
     except ValueError as e:
         raise TrainingError(f"{env_id} {kwargs}: {e}") from None
     obs_names = list(probe.unwrapped.obs_names)
+    dropped = list(dict.fromkeys(drop_obs or ()))
+    for term in dropped:
+        if term not in obs_names:
+            raise TrainingError(f"--drop-obs {term!r}: not an observation of {env_id} "
+                                f"(it has {', '.join(obs_names)})")
+    kept = [i for i, n in enumerate(obs_names) if n not in dropped]
+    if not kept:
+        raise TrainingError("--drop-obs drops every observation")
     objective = probe.unwrapped.objective
-    venv = make_training_vec_env(env_id, kwargs, n_envs, seed)
+    if tracks is not None and env_id != "HEVLap-v0":
+        raise TrainingError("--tracks is for HEVLap-v0")
+    if tracks is not None:
+        tracks = list(tracks)
+        if not tracks:
+            raise TrainingError("--tracks: give one or more track names")
+        for t in dict.fromkeys(tracks):
+            try:
+                make_single_env(env_id, {**kwargs, "track": t}).close()
+            except ValueError as e:
+                raise TrainingError(f"--tracks {t!r}: {e}") from None
+    if (shaping_price is not None or shaping_fade) and not (soc_shaping and objective == "endurance"):
+        raise TrainingError("--shaping-price and --shaping-fade need --soc-shaping on "
+                            "objective=endurance")
+    venv = make_training_vec_env(env_id, kwargs, n_envs, seed, tracks, subproc)
     shaping = None
     if soc_shaping:
-        if objective != "charge_sustaining":
-            raise TrainingError("--soc-shaping needs objective=charge_sustaining")
-        shaping = {"potential": "-k*|SOC - SOC_init|", "k_g_per_soc": soc_potential_weight_g(probe),
-                   "soc_init": float(probe.unwrapped.soc_init), "gamma": 1.0}
-        venv = SOCPotentialShaping(venv, obs_names.index("soc"), shaping["soc_init"],
-                                   shaping["k_g_per_soc"], shaping["gamma"])
+        if objective == "endurance":
+            if shaping_price is None or not (np.isfinite(shaping_price) and shaping_price > 2.5):
+                raise TrainingError(f"--soc-shaping on objective=endurance needs --shaping-price "
+                                    f"S > 2.5 (the task's own price); got {shaping_price!r}")
+            floor = float(probe.unwrapped.soc_floor)
+            fade = obs_names.index("lap_progress") if shaping_fade else None
+            shaping = {"potential": "k*(SOC - soc_floor)" + ("*(1 - lap_progress)" if shaping_fade
+                                                              else ""),
+                       "price_s": float(shaping_price),
+                       "k_g_per_soc": margin_potential_weight_g(probe, shaping_price),
+                       "soc_floor": floor, "gamma": 1.0}
+        elif objective == "charge_sustaining":
+            floor = fade = None
+            shaping = {"potential": "-k*|SOC - SOC_init|",
+                       "k_g_per_soc": soc_potential_weight_g(probe),
+                       "soc_init": float(probe.unwrapped.soc_init), "gamma": 1.0}
+        else:
+            raise TrainingError("--soc-shaping needs objective=charge_sustaining or endurance "
+                                f"(got {objective!r})")
+        venv = SOCPotentialShaping(venv, obs_names.index("soc"), float(probe.unwrapped.soc_init),
+                                   shaping["k_g_per_soc"], shaping["gamma"], floor, fade)
     probe.close()
+    obs_index = None
+    if dropped:
+        obs_index = kept
+        venv = ObsSelect(venv, kept)
     if action_scale != 1.0:
         venv = ActionScale(venv, action_scale)
     venv = VecNormalize(venv, norm_obs=True, norm_reward=True, clip_obs=10.0,
@@ -681,7 +805,7 @@ def train(
                                     save_path=str(out_dir / "checkpoints"), name_prefix=name,
                                     save_vecnormalize=True)]
     evaluator = _make_eval_callback(env_id, kwargs, eval_freq if eval_freq > 0 else 10**18,
-                                    out_dir, name, verbose, action_scale)
+                                    out_dir, name, verbose, action_scale, obs_index)
     callbacks.append(evaluator)
     t0 = time.perf_counter()
     if max_wall_s is not None:
@@ -713,7 +837,8 @@ def train(
         "name": name,
         "env_id": env_id,
         "env_kwargs": kwargs,
-        "obs_names": obs_names,
+        "obs_names": [obs_names[i] for i in kept],
+        "dropped_obs": dropped,
         "algorithm": algo.upper(),
         "policy": "MlpPolicy",
         "hyperparameters": hp,
@@ -722,7 +847,8 @@ def train(
         "timesteps": int(model.num_timesteps),
         "n_envs": int(n_envs),
         "vec_env": "HEVCycleVectorEnv via BatchedVecEnv" if env_id == "HEVCycle-v0" else (
-            "DummyVecEnv" if n_envs == 1 else "SubprocVecEnv"),
+            "SubprocVecEnv" if subproc and n_envs > 1 else "DummyVecEnv"),
+        "training_tracks": list(tracks) if tracks else None,
         "seed": int(seed),
         "timesteps_requested": int(timesteps),
         "max_wall_s": max_wall_s,
@@ -741,7 +867,8 @@ def train(
     }
     card = _jsonable(card)
     (out_dir / f"{name}.json").write_text(json.dumps(card, indent=2) + "\n")
-    if stats:  # the same statistics for plain SB3's VecNormalize.load
+    if stats and not dropped:  # the same statistics for plain SB3's VecNormalize.load
+        # (a model that reads some of the env's terms loads through load_model only)
         from hev_gym.agents.sb3 import vecnormalize_path, write_vecnormalize
 
         write_vecnormalize(card, vecnormalize_path(out_dir / f"{name}.zip"))
@@ -749,6 +876,26 @@ def train(
 
 
 # -- command line --------------------------------------------------------------------------
+def parse_tracks(text: str) -> list[str]:
+    """Return the track names of ``--tracks``: comma-separated, ``random:A-B`` expanding to
+    ``random:A`` … ``random:B``."""
+    names: list[str] = []
+    for part in (p.strip() for p in text.split(",")):
+        if not part:
+            continue
+        head, _, rng = part.partition(":")
+        if head == "random" and "-" in rng:
+            a, _, b = rng.partition("-")
+            if not (a.isdigit() and b.isdigit() and int(a) <= int(b)):
+                raise TrainingError(f"--tracks: {part!r} is not random:A-B with A <= B")
+            names.extend(f"random:{i}" for i in range(int(a), int(b) + 1))
+        else:
+            names.append(part)
+    if not names:
+        raise TrainingError(f"--tracks {text!r} names no track")
+    return names
+
+
 class _Parser(argparse.ArgumentParser):
     def error(self, message: str) -> None:  # one line, exit code 2
         self.exit(2, f"train.py: error: {message}\n")
@@ -777,7 +924,19 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--action-scale", type=float, default=1.0, metavar="K",
                    help="hand the env clip(K·a) (K >= 1, PPO; folded into the saved policy)")
     p.add_argument("--soc-shaping", action="store_true",
-                   help="potential-based shaping of the terminal SOC penalty (charge_sustaining)")
+                   help="potential-based SOC shaping (charge_sustaining: its terminal penalty; "
+                        "endurance: the charge above the floor at --shaping-price)")
+    p.add_argument("--shaping-price", type=float, default=None, metavar="S",
+                   help="endurance shaping: the price s > 2.5 of the charge above the floor")
+    p.add_argument("--shaping-fade", action="store_true",
+                   help="endurance shaping: the charge's value fades to 0 over the stint")
+    p.add_argument("--tracks", default=None,
+                   help="HEVLap-v0: comma-separated training tracks, one per sub-env in turn "
+                        "(random:A-B for a range); the evaluation runs on the env's track")
+    p.add_argument("--drop-obs", default=None, metavar="TERMS",
+                   help="comma-separated observation terms the agent does not see (ablation)")
+    p.add_argument("--subproc", action="store_true",
+                   help="HEVLap-v0: sub-envs in processes (SubprocVecEnv) instead of DummyVecEnv")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--verbose", type=int, default=0)
     return p
@@ -804,7 +963,11 @@ def main(argv: Sequence[str] | None = None) -> int:
                      eval_freq=args.eval_freq, progress=not args.no_progress, name=args.name,
                      hyperparameters=hp, notes=args.notes, max_wall_s=args.max_wall_s,
                      soc_shaping=args.soc_shaping, action_scale=args.action_scale,
-                     verbose=args.verbose)
+                     shaping_price=args.shaping_price, shaping_fade=args.shaping_fade,
+                     tracks=parse_tracks(args.tracks) if args.tracks else None,
+                     subproc=args.subproc,
+                     drop_obs=[t.strip() for t in args.drop_obs.split(",") if t.strip()]
+                     if args.drop_obs else None, verbose=args.verbose)
     except TrainingError as e:
         print(f"train.py: error: {e}", file=sys.stderr)
         return 2

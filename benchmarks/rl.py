@@ -1,14 +1,15 @@
 """Shipped RL agents vs A-ECMS and DP (issue #5 targets; reported, not in CI).
 
-* ``lap_split_ppo`` on the reference track and on procedural tracks it never saw
-  (``random:1001`` .. ``random:1003``; training used the reference track only);
+* ``lap_split_ppo`` on the endurance stint (HEVLap-v0's default task) on the reference track
+  and on procedural tracks it never saw (``random:1001`` .. ``random:1003``; training used
+  ``reference`` and ``random:1`` .. ``random:15`` on the point chassis);
 * ``cycle_split_ppo`` (trained on WLTC) on WLTC, UDDS, HWFET and NEDC.
 
 Every row comes from :func:`hev_gym.analysis.compare.compare` (the one evaluation loop; the dp row
 on a track is DP's schedule for the A-ECMS lap's speed trace, replayed in the lap env), so
-the gaps are those of ``hev-gym compare``. Targets: lap agent better than A-ECMS and within
-5 % of DP on the reference track; cycle agent within 5 % of DP on WLTC, 8 % elsewhere. The
-training wall times come from the agents' cards.
+the gaps are those of ``hev-gym compare``. Targets: lap agent better than A-ECMS on the env's
+return and within 5 % of DP on the reference track; cycle agent within 5 % of DP on WLTC,
+8 % elsewhere. The training wall times come from the agents' cards.
 
     .venv/bin/python benchmarks/rl.py [--json] [--quick]
 
@@ -29,7 +30,8 @@ CYCLE_AGENT = "cycle_split_ppo"
 LAP_TRACKS = ("reference", "random:1001", "random:1002", "random:1003")
 CYCLES = ("WLTC", "UDDS", "HWFET", "NEDC")
 TARGET_PCT = {"lap_vs_dp": 5.0, "WLTC": 5.0, "other_cycles": 8.0}
-KEEP = ("policy", "completed", "failure", "fuel_g", "soc_end", "soc_corrected_fuel_L_per_100km",
+KEEP = ("policy", "completed", "failure", "return", "fuel_g", "soc_end",
+        "soc_corrected_fuel_L_per_100km",
         "gap_to_dp_pct", "gap_to_dp_bound_pct", "lap_time_s", "FO", "wall_s")
 
 
@@ -44,6 +46,7 @@ def _summary(rows: list[dict[str, Any]], agent_zip: str) -> dict[str, Any]:
     out["agent_vs_aecms_pct"] = 100.0 * (
         a["soc_corrected_fuel_L_per_100km"] / e["soc_corrected_fuel_L_per_100km"] - 1.0
     )
+    out["agent_minus_aecms_return"] = a["return"] - e["return"]  # > 0: the agent is better
     out["agent_vs_dp_pct"] = a.get("gap_to_dp_pct")
     out["aecms_vs_dp_pct"] = e.get("gap_to_dp_pct")
     return out
@@ -80,7 +83,7 @@ def run(
     ref = out["laps"].get("reference")
     targets: dict[str, Any] = {}
     if ref is not None:
-        targets["lap_beats_aecms"] = ref["agent_vs_aecms_pct"] < 0.0
+        targets["lap_beats_aecms"] = ref["agent_minus_aecms_return"] > 0.0  # the env's return
         if ref["agent_vs_dp_pct"] is not None:
             targets["lap_within_5pct_of_dp"] = ref["agent_vs_dp_pct"] <= TARGET_PCT["lap_vs_dp"]
     for cycle, s in out["cycles"].items():

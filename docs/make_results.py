@@ -39,6 +39,14 @@ def _corrected(r: dict) -> str:
     return text
 
 
+def _return(r: dict) -> str:
+    """The env's return, with its std over training seeds where the row has several."""
+    text = f"{r['return']:.1f}"
+    if r.get("n_training_seeds"):
+        text += f" ± {r['return_std']:.1f}"
+    return text
+
+
 def _fmt(x, spec: str) -> str:
     return "–" if x is None else format(x, spec)
 
@@ -58,7 +66,7 @@ def _track(rows: list[dict]) -> list[str]:
     for i, r in enumerate(rows, start=1):
         status = "completed" if r["completed"] else r["failure"]
         parts.append(
-            f"| {i} | {_name(r['policy'])} | {r['return']:.1f} | {r['fuel_g']:.1f} | "
+            f"| {i} | {_name(r['policy'])} | {_return(r)} | {r['fuel_g']:.1f} | "
             f"{r['soc_end'] - r['soc_start']:+.4f} | {_corrected(r)} | "
             f"{_fmt(r['gap_to_dp_pct'], '+.2f')} | {r['sim_s']:.1f} | {status} |"
         )
@@ -80,7 +88,7 @@ def _cycle(rows: list[dict]) -> list[str]:
     ranked = sorted(rows, key=lambda r: -r["return"])
     for i, r in enumerate(ranked, start=1):
         parts.append(
-            f"| {i} | {_name(r['policy'])} | {r['return']:.1f} | {r['fuel_g']:.1f} | "
+            f"| {i} | {_name(r['policy'])} | {_return(r)} | {r['fuel_g']:.1f} | "
             f"{r['soc_end']:.4f} | {_corrected(r)} | {_fmt(r['gap_to_dp_pct'], '+.2f')} | "
             f"{_fmt(r.get('gap_to_dp_bound_pct'), '+.2f')} |"
         )

@@ -78,3 +78,35 @@ def test_rl_results_are_means_over_three_training_seeds_on_four_cycles():
         for r in g["runs"]:
             assert r["training_wall_time_s"] <= 30 * 60  # each run within the 30-min budget
             assert r["curve"] and all(p["wall_s"] is not None for p in r["curve"])
+
+
+def test_the_lap_agents_results_are_the_track_tables_rows_over_three_seeds():
+    """rl_lap.json's per-seed returns are the seed group's member rows of the stored track
+    tables; its means and stds are those of the seeds; "beats A-ECMS" and the gap to DP are
+    what the numbers say; every run kept to the 30-min budget."""
+    import numpy as np
+
+    mod = _module("make_rl")
+    data = json.loads(mod.LAP_JSON.read_text())
+    assert data["tracks"] == ["reference", "random:1001", "random:1002", "random:1003"]
+    g = data["groups"]["lap_ppo_k2"]
+    assert len({r["seed"] for r in g["runs"]}) >= 3
+    for t in data["tracks"]:
+        rows = json.loads(mod._track_file(t).read_text())
+        group = next(r for r in rows if r.get("n_training_seeds"))
+        members = {Path(m["policy"]).stem: m["return"] for m in group["training_seeds"]}
+        vals = [r["tracks"][t]["return"] for r in g["runs"]]
+        assert vals == [members[r["name"]] for r in g["runs"]]  # copied, not recomputed
+        assert g["mean"][t] == pytest.approx(np.mean(vals), rel=1e-12)
+        assert g["mean"][t] == pytest.approx(group["return"], rel=1e-12)
+        assert g["std"][t] == pytest.approx(np.std(vals), rel=1e-9, abs=1e-12)
+        base = data["baselines"][t]
+        assert g["beats_aecms"][t] == (g["mean"][t] > base["aecms"]["return"])
+        dp = base["dp"]["return"]
+        assert g["gap_to_dp_pct"][t] == pytest.approx(100.0 * (dp - g["mean"][t]) / abs(dp),
+                                                      rel=1e-12)
+    for r in g["runs"]:
+        assert r["training_wall_time_s"] <= 30 * 60
+        assert "random:1001" not in r["training_tracks"]  # the unseen tracks stay unseen
+        assert r["curve"] and all(p["wall_s"] is not None for p in r["curve"])
+    assert mod.LAP_FIGURE.exists() and mod.LAP_FIGURE.stat().st_size > 10_000

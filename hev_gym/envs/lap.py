@@ -89,7 +89,7 @@ class HEVLapEnv(gym.Env):
 
     ## Observation Space
 
-    ``Box(-10, 10, (18,), float32)``; ``env.unwrapped.obs_names`` names the entries, the
+    ``Box(-10, 10, (19,), float32)``; ``env.unwrapped.obs_names`` names the entries, the
     terms of :data:`hev_gym.sim.observations.LAP` (value × scale, clipped to [-10, 10]).
     Nothing beyond the road ahead (which a driver sees) is observed:
 

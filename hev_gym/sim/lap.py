@@ -6,7 +6,7 @@ step's inner steps (``hev_gym.kernels.lap``: driver, powertrain, driveline, chas
 geometry, the failure checks of Part II §3.5); the observation (the registry
 ``hev_gym.sim.observations.LAP``), the reward terms (``hev_gym.sim.rewards``), the info
 values and the energy audit; and the inputs a controller reads (``split_inputs``,
-``driver_pedal``, ``aecms_split``). ``hev_gym.envs.lap.HEVLapEnv`` wraps it with the spaces,
+``driver_pedal``, ``aecms_split``; ``coming_pedal`` for the observation). ``hev_gym.envs.lap.HEVLapEnv`` wraps it with the spaces,
 the action checks, the episode's end and rendering. Imports no gymnasium.
 """
 
@@ -20,6 +20,7 @@ from hev_gym.components.driver import PedalController, SteeringController
 from hev_gym.components.vehicle import VehicleDesign, load_vehicle
 from hev_gym.core.checks import unknown_name_error
 from hev_gym.core.constants import GASOLINE_LHV_J_KG, GRAVITY_M_S2, RAD_S_TO_RPM
+from hev_gym.kernels import driver as kd
 from hev_gym.kernels import lap as kl
 from hev_gym.kernels import rewards as kr
 from hev_gym.kernels.driveline import driveline_tables
@@ -496,6 +497,20 @@ class LapSim:
         pedal = k if kb <= 0 else -kb
         self._driver_pedal = (self.steps, pedal)
         return pedal
+
+    def coming_pedal(self) -> float:
+        """Return the signed pedal (> 0 throttle k, < 0 brake kb) the thesis driver (14)–(16)
+        will apply in the coming inner step, read on a copy of its state: the driver that
+        drives the car in ``split`` control is not advanced (unlike :meth:`driver_pedal`,
+        which hands the driver to a policy)."""
+        if not self.has_reset:
+            raise RuntimeError("LapSim.coming_pedal() called before reset(); call reset() first")
+        lap = self._lap
+        vx = float(self._readout[kl.R_VX])
+        k, kb = kd.pedals(self._driver_tables, self.pedal.state.copy(), max(vx, 0.0),
+                          float(lap[kl.L_ROADSIDE]), float(lap[kl.L_TURN_RADIUS]),
+                          float(self.inner_dt))
+        return float(k) if kb <= 0.0 else -float(kb)
 
     def aecms_split(self, throttle_pedal: float | None = None) -> float:
         """Return the thesis A-ECMS split u* (22)-(24) for the coming env step.

@@ -241,6 +241,11 @@ def _powertrain_terms(k: Any, soc_error_doc: str) -> list[Term]:
     ]
 
 
+def _lap_coming_pedal(sim: Any) -> float:
+    """The lap's ``driver_pedal`` entry (:meth:`hev_gym.sim.lap.LapSim.coming_pedal`)."""
+    return sim.coming_pedal()
+
+
 LAP = ObservationRegistry(
     "HEVLap-v0",
     [
@@ -261,6 +266,9 @@ LAP = ObservationRegistry(
              slot=kl.O_LATERAL),
         Term("lap_progress", "-", 1.0, "distance covered over the laps' length",
              slot=kl.O_PROGRESS),
+        Term("driver_pedal", "-", 1.0,
+             "the thesis driver's pedal for the coming inner step (> 0 throttle, < 0 brake; "
+             "(14)–(16), read without advancing the driver)", reader=_lap_coming_pedal),
     ],
 )
 """HEVLap-v0's observation terms."""

@@ -135,6 +135,11 @@ def test_load_model_errors_name_the_file(tmp_path):
         load_model(junk)
     card = _train(tmp_path, "HEVCycle-v0", "ppo", name="tiny")
     wrong = gym.make("HEVCycle-v0", cycle=SHORT_CYCLE, preview_s=0.0)
+    # the card names the entries the model reads: the env lacks the preview's
+    with pytest.raises(ValueError, match=r"tiny\.zip: the model reads .*target_speed_m_s_in_1s"
+                                         r".*which the env does not observe"):
+        load_model(tmp_path / f"{card['name']}.zip", wrong)
+    (tmp_path / "tiny.json").unlink()  # without a card, the shapes must match
     with pytest.raises(ValueError, match=r"tiny\.zip.*observation shape"):
         load_model(tmp_path / f"{card['name']}.zip", wrong)
 
@@ -286,3 +291,96 @@ def test_an_action_scale_is_folded_into_the_saved_policy(tmp_path):
         train("HEVCycle-v0", "sac", timesteps=64, out=tmp_path, env_kwargs=CYCLE_KW, action_scale=2.0)
     with pytest.raises(TrainingError, match="must be a finite number >= 1"):
         train("HEVCycle-v0", "ppo", timesteps=64, out=tmp_path, env_kwargs=CYCLE_KW, action_scale=0.5)
+
+
+@pytest.mark.parametrize("fade", [False, True])
+def test_the_endurance_shaping_values_the_charge_above_the_floor(fade):
+    """On the endurance stint the potential is k·(SOC − floor) (× (1 − p) with ``fade``), k
+    the charge priced at S less the task's 2.5: each step pays k·ΔSOC more, and a finished
+    stint hands the charge left back (Φ = 0 after it), so the undiscounted return is
+    unchanged up to −Φ(s₀)."""
+    from hev_gym.agents.training import SOCPotentialShaping, margin_potential_weight_g
+    from stable_baselines3.common.vec_env import DummyVecEnv
+
+    kw = {"chassis": "point", "track": "random:5:400", "laps": 1}
+    env = gym.make("HEVLap-v0", **kw)
+    u = env.unwrapped
+    k = margin_potential_weight_g(env, 3.5)
+    assert k == pytest.approx(1.0 * u.design.battery.energy_J / 43.0e6 * 1000, rel=0.05)
+    soc_i = u.obs_names.index("soc")
+    plain = DummyVecEnv([lambda: gym.make("HEVLap-v0", **kw)])
+    p_i = u.obs_names.index("lap_progress") if fade else None
+    shaped = SOCPotentialShaping(DummyVecEnv([lambda: gym.make("HEVLap-v0", **kw)]), soc_i,
+                                 u.soc_init, k, gamma=1.0, floor=u.soc_floor, progress_index=p_i)
+    obs0 = plain.reset()
+    shaped.reset()
+    a = np.array([[1.0]], dtype=np.float32)  # pure electric: the charge falls
+    tot = np.zeros(2)
+    first = None
+    for _ in range(5000):
+        _, r0, d0, _ = plain.step(a)
+        _, r1, d1, _ = shaped.step(a)
+        tot += (r0[0], r1[0])
+        if first is None:
+            first = r1[0] - r0[0]
+        if d0[0]:
+            break
+    assert d0[0] and d1[0]
+    assert first < 0.0  # discharging is dearer in training than the task's price
+    phi0 = k * (obs0[0, soc_i] - u.soc_floor) * (1.0 - obs0[0, p_i] if fade else 1.0)
+    assert phi0 > 0.0
+    assert tot[1] == pytest.approx(tot[0] - phi0, abs=1e-2)
+
+
+def test_lap_training_tracks_go_one_per_sub_env(tmp_path):
+    from hev_gym.agents.training import make_training_vec_env, parse_tracks
+
+    assert parse_tracks("reference, random:3-5") == ["reference", "random:3", "random:4",
+                                                     "random:5"]
+    with pytest.raises(TrainingError, match="random:5-3"):
+        parse_tracks("random:5-3")
+    venv = make_training_vec_env("HEVLap-v0", {"chassis": "point"}, 3, 0,
+                                 tracks=["random:1:300", "random:2:300"])
+    assert type(venv).__name__ == "DummyVecEnv"
+    names = [e.unwrapped.track.name for e in venv.envs]
+    assert names[0] == names[2] != names[1]
+    card = train("HEVLap-v0", "ppo", timesteps=64, n_envs=2, seed=0, out=tmp_path,
+                 env_kwargs={**LAP_KW, "objective": "endurance", "laps": 1}, progress=False,
+                 hyperparameters=SMALL_HP["ppo"], soc_shaping=True, shaping_price=3.5,
+                 tracks=["random:1:300", "random:2:300"])
+    assert card["training_tracks"] == ["random:1:300", "random:2:300"]
+    assert card["reward"]["soc_potential_shaping"]["price_s"] == 3.5  # stored as given
+    with pytest.raises(TrainingError, match="shaping-price"):
+        train("HEVLap-v0", "ppo", timesteps=64, out=tmp_path, progress=False,
+              env_kwargs={**LAP_KW, "objective": "endurance"}, soc_shaping=True)
+    with pytest.raises(TrainingError, match="--tracks 'nowhere'"):
+        train("HEVLap-v0", "ppo", timesteps=64, out=tmp_path, progress=False,
+              env_kwargs=LAP_KW, tracks=["nowhere"])
+
+
+def test_a_model_trained_without_a_term_loads_and_reads_the_rest_by_name(tmp_path):
+    """``drop_obs``: the agent never sees the term, the card lists what it does see, and
+    ``load_model`` takes those entries from the full env's observation by name."""
+    card = train("HEVCycle-v0", "ppo", timesteps=64, n_envs=2, seed=0, out=tmp_path,
+                 env_kwargs=CYCLE_KW, progress=False, name="nopedal",
+                 hyperparameters=SMALL_HP["ppo"], drop_obs=["follower_pedal"])
+    env = gym.make("HEVCycle-v0", **CYCLE_KW)
+    names = list(env.unwrapped.obs_names)
+    assert card["dropped_obs"] == ["follower_pedal"]
+    assert card["obs_names"] == [n for n in names if n != "follower_pedal"]
+    assert not (tmp_path / "nopedal_vecnormalize.pkl").exists()
+    policy = load_model(tmp_path / "nopedal.zip", env)
+    assert list(policy.obs_index) == [names.index(n) for n in card["obs_names"]]
+    obs, _ = env.reset(seed=0)
+    moved = obs.copy()
+    moved[names.index("follower_pedal")] += 5.0  # a term it does not read changes nothing
+    np.testing.assert_array_equal(policy.predict(obs)[0], policy.predict(moved)[0])
+    row, _ = run_episode(env, policy, seed=0)
+    assert row["distance_m"] > 0
+    with pytest.raises(TrainingError, match="'pedal'"):
+        train("HEVCycle-v0", "ppo", timesteps=64, n_envs=2, out=tmp_path, progress=False,
+              env_kwargs=CYCLE_KW, drop_obs=["pedal"])
+    card["obs_names"] = [*card["obs_names"], "no_such_term"]
+    (tmp_path / "nopedal.json").write_text(json.dumps(card))
+    with pytest.raises(ValueError, match="no_such_term"):
+        load_model(tmp_path / "nopedal.zip", env)

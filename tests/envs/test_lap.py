@@ -297,3 +297,38 @@ def test_time_limit_scores_like_a_failure():
     finisher_bound = 5.0 + 100.0 * FO_SCALE_S_PER_SQRT_J * math.sqrt(env.unwrapped.energy_cap_J)
     assert -total > finisher_bound
     assert info["FO"] == pytest.approx(-total)
+
+
+def test_the_drivers_pedal_for_the_coming_inner_step_is_observed():
+    """The observation carries the pedal the thesis driver presses in the coming inner step
+    (what A-ECMS in ``full`` control splits at): with one inner step per env step it is the
+    pedal the next step applies."""
+    env = make(control="split", objective="endurance", dt=0.02, inner_dt=0.02)
+    obs, _ = env.reset(seed=0)
+    i = env.unwrapped.obs_names.index("driver_pedal")
+    seen = []
+    for _ in range(400):
+        coming = float(obs[i])
+        obs, _, term, trunc, info = env.step(np.array([0.3], dtype=np.float32))
+        applied = info["throttle_pedal"] if info["brake_pedal"] <= 0.0 else -info["brake_pedal"]
+        assert coming == pytest.approx(applied, abs=1e-6)  # float32 observation
+        seen.append(applied)
+        assert not (term or trunc)
+    assert max(seen) > 0.05 and np.ptp(seen) > 0.05  # the pedal moves
+
+
+def test_reading_the_coming_pedal_does_not_advance_the_driver():
+    """``coming_pedal()`` reads a copy of the driver's state: reading it any number of times
+    leaves the episode bit-identical (bit-identity is the point: nothing may change)."""
+    def episode(extra_reads):
+        env = make(control="split", objective="endurance", laps=1)
+        obs, _ = env.reset(seed=0)
+        out = []
+        for _ in range(300):
+            for _ in range(extra_reads):
+                env.unwrapped.sim.coming_pedal()
+            obs, r, *_ = env.step(np.array([0.2], dtype=np.float32))
+            out.append(np.concatenate([obs, [r]]))
+        return np.concatenate(out)
+
+    assert np.array_equal(episode(0), episode(3))
