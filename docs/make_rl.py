@@ -228,21 +228,10 @@ def lap_figure(data: dict[str, Any], path: Path = LAP_FIGURE) -> Path:
         _bands(axes, g, "return", f"C{gi}")
         refs += [r["curve_aecms_return"] for r in g["runs"]]
     ref = float(np.mean(refs))
-    for ax in axes:
-        ax.axhline(ref, color="k", ls="--", lw=1, label="A-ECMS")
-        ax.grid(alpha=0.3)
-    axes[0].set_xlabel("env steps [millions]")
-    axes[1].set_xlabel("training wall time [min] (2-core machine)")
-    axes[0].set_ylabel("return on reference (point chassis) [g]")
-    axes[0].set_ylim(ref * 1.12, ref * 0.96)
-    axes[1].legend(fontsize=7, loc="lower right")
-    fig.suptitle("Learning curves on the endurance stint (deterministic evaluation; mean ± std "
-                 "over training seeds)")
-    fig.tight_layout()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=90)
-    plt.close(fig)
-    return path
+    return _finish(fig, axes, ref, "return on reference (point chassis) [g]",
+                   (ref * 1.12, ref * 0.96), "lower right",
+                   "Learning curves on the endurance stint (deterministic evaluation; mean ± std "
+                   "over training seeds)", path)
 
 
 def render_lap(data: dict[str, Any]) -> str:
@@ -307,15 +296,27 @@ def figure(data: dict[str, Any], path: Path = FIGURE) -> Path:
     for gi, g in enumerate(_ordered(data["groups"]).values()):
         _bands(axes, g, "soc_corrected_fuel_L_per_100km", f"C{gi}")
     ref = data["aecms"]["WLTC"]["soc_corrected_fuel_L_per_100km"]
+    return _finish(fig, axes, ref, "WLTC SOC-corrected fuel [L/100 km]", (ref * 0.98, ref * 1.03),
+                   "upper right",
+                   "Learning curves on WLTC (deterministic evaluation; mean ± std over training seeds)",
+                   path)
+
+
+def _finish(fig: Any, axes: Any, ref: float, ylabel: str, ylim: tuple[float, float],
+            legend: str, title: str, path: Path) -> Path:
+    """Draw A-ECMS's line ``ref`` on both learning-curve panels, label them and save to
+    ``path``."""
+    import matplotlib.pyplot as plt
+
     for ax in axes:
         ax.axhline(ref, color="k", ls="--", lw=1, label="A-ECMS")
         ax.grid(alpha=0.3)
     axes[0].set_xlabel("env steps [millions]")
     axes[1].set_xlabel("training wall time [min] (2-core machine)")
-    axes[0].set_ylabel("WLTC SOC-corrected fuel [L/100 km]")
-    axes[0].set_ylim(ref * 0.98, ref * 1.03)
-    axes[1].legend(fontsize=7, loc="upper right")
-    fig.suptitle("Learning curves on WLTC (deterministic evaluation; mean ± std over training seeds)")
+    axes[0].set_ylabel(ylabel)
+    axes[0].set_ylim(*ylim)
+    axes[1].legend(fontsize=7, loc=legend)
+    fig.suptitle(title)
     fig.tight_layout()
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=90)

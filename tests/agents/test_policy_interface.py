@@ -153,10 +153,10 @@ def test_make_policy_builds_every_registered_name():
             pol = make_policy(member, env, **_options(name, env.unwrapped.env_id))
             assert isinstance(pol, cls) and callable(pol.predict), name
     # exact: each option is stored as given (bit-identity is the point)
-    assert make_policy("ecms", cycle).s == 2.5  # the CLI's default
-    assert make_policy("ecms", cycle, s=3.0).s == 3.0
-    assert make_policy("const:-0.5", cycle).u == -0.5
-    assert make_policy("rule", cycle, soc_low=0.4).soc_low == 0.4
+    assert make_policy("ecms", cycle).s == 2.5  # exact: the CLI's default, stored as given
+    assert make_policy("ecms", cycle, s=3.0).s == 3.0  # exact: stored as given
+    assert make_policy("const:-0.5", cycle).u == -0.5  # exact: parsed from the name
+    assert make_policy("rule", cycle, soc_low=0.4).soc_low == 0.4  # exact: stored as given
     for name in ("aecms", "ecms", "rule", "dp", "const:0", "anything.zip"):
         assert check_policy_name(name) == name  # names only, no env, nothing built
 
