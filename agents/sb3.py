@@ -74,6 +74,43 @@ class NormalizedPolicy:
                                   deterministic=deterministic)
 
 
+class EquivalencePolicy:
+    """A model trained in HEVLap-v0's ``equivalence`` control, driving a ``split`` env.
+
+    The model's action a sets the equivalence factor s = 2.5·4^a
+    (:func:`hev_gym.sim.config.equivalence_factor_from_action`, a clipped to [−1, 1] as
+    the env clips it) and the env's ECMS minimisation (22) turns s into the split
+    (``env.ecms_split``), exactly as the ``equivalence`` env does, so the agent runs in
+    ``hev-gym compare`` beside the split baselines on the same env.
+
+    Attributes:
+        policy: the model's policy (a :class:`NormalizedPolicy`).
+        env: the split-control HEVLap-v0 (unwrapped) it splits in.
+    """
+
+    def __init__(self, policy: Any, env: Any) -> None:
+        self.policy = policy
+        self.env = env.unwrapped
+        self.card = getattr(policy, "card", {})
+        self.observation_space = policy.observation_space
+        self.action_space = env.action_space
+
+    def predict(
+        self,
+        obs: Any,
+        state: Any = None,
+        episode_start: np.ndarray | None = None,
+        deterministic: bool = True,
+    ) -> tuple[np.ndarray, Any]:
+        """Return ([u], state): the ECMS split at the s the model sets for ``obs``."""
+        from hev_gym.sim.config import equivalence_factor_from_action
+
+        a, state = self.policy.predict(obs, state=state, episode_start=episode_start,
+                                       deterministic=deterministic)
+        a0 = min(max(float(np.asarray(a, dtype=np.float64).reshape(-1)[0]), -1.0), 1.0)
+        return np.array([self.env.ecms_split(equivalence_factor_from_action(a0))]), state
+
+
 def read_card(path: str | Path) -> dict[str, Any] | None:
     """Return the card ``NAME.json`` beside ``NAME.zip`` (None when there is none)."""
     card_path = Path(path).with_suffix(".json")
@@ -142,7 +179,16 @@ def load_model(path: str | Path, env: Any = None) -> Any:
                 )
     if card is None:
         return model
-    return NormalizedPolicy(model, card.get("vec_normalize"), card, obs_index)
+    policy = NormalizedPolicy(model, card.get("vec_normalize"), card, obs_index)
+    trained_control = card.get("env_kwargs", {}).get("control")
+    env_control = getattr(getattr(env, "unwrapped", env), "control", None)
+    if env is not None and trained_control == "equivalence" and env_control != "equivalence":
+        if env_control != "split" or not hasattr(env.unwrapped, "ecms_split"):
+            raise ValueError(f"{path}: a model trained in equivalence control drives an "
+                             f"HEVLap-v0 in 'split' or 'equivalence' control, not "
+                             f"{getattr(env, 'spec', None) and env.spec.id} in {env_control!r}")
+        return EquivalencePolicy(policy, env)
+    return policy
 
 
 def vecnormalize_path(model_path: str | Path) -> Path:

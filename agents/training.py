@@ -535,7 +535,11 @@ def _make_eval_callback(env_id, env_kwargs, eval_freq, out_dir: Path, name: str,
         def __init__(self) -> None:
             super().__init__(verbose)
             self.env = make_single_env(env_id, env_kwargs)
-            row, _ = run_episode(self.env, make_policy("aecms", self.env), seed=0)
+            # A-ECMS splits: in equivalence control (the agent sets the ECMS's s) it runs on
+            # the same env in split control
+            ref_env = self.env if env_kwargs.get("control") != "equivalence" else \
+                make_single_env(env_id, {**env_kwargs, "control": "split"})
+            row, _ = run_episode(ref_env, make_policy("aecms", ref_env), seed=0)
             self.aecms = _eval_row_summary(row)
             self.history: list[dict[str, Any]] = []
             self.best: dict[str, Any] | None = None
@@ -906,7 +910,8 @@ def build_parser() -> argparse.ArgumentParser:
     p = _Parser(prog="train.py", description="Train an SB3 agent (PPO/SAC) on a hev_gym env.")
     p.add_argument("--env", required=True, help=f"one of {', '.join(ENV_IDS)}")
     p.add_argument("--algo", required=True, help=f"one of {', '.join(ALGOS)}")
-    p.add_argument("--control", default="split", help="split, driver or full (default split)")
+    p.add_argument("--control", default="split",
+                   help="split, driver or full (default split); HEVLap-v0 also equivalence")
     p.add_argument("--timesteps", type=int, default=100_000, help="total env steps")
     p.add_argument("--n-envs", type=int, default=1, help="parallel envs (cars for a cycle)")
     p.add_argument("--seed", type=int, default=0)

@@ -20,7 +20,13 @@ from hev_gym.core.checks import unknown_name_error
 from hev_gym.envs.lifecycle import STEP_AFTER_END, STEP_BEFORE_RESET, ResetNeeded, copyable_state
 from hev_gym.envs.render import CAMERAS as RENDER_CAMERAS
 from hev_gym.envs.render import check_render_size
-from hev_gym.sim.config import ACTION_SIZES, CONTROL_MODES, resolve_dt, validate_common
+from hev_gym.sim.config import (
+    ACTION_SIZES,
+    LAP_CONTROL_MODES,
+    equivalence_factor_from_action,
+    resolve_dt,
+    validate_common,
+)
 from hev_gym.sim.lap import CHASSIS_KINDS, FAILURES, MAX_DT_S, MAX_INNER_DT_S, LapSim
 from hev_gym.sim.observations import LAP
 from hev_gym.sim.rewards import CHARGE_SUSTAINING_S, LAP_OBJECTIVES
@@ -37,6 +43,7 @@ __all__ = [
 ]
 
 OBJECTIVES = LAP_OBJECTIVES
+CONTROL_MODES = LAP_CONTROL_MODES
 DEFAULT_DT_S = 0.1
 """The default env step [s]."""
 
@@ -56,7 +63,8 @@ class HEVLapEnv(gym.Env):
 
     Laps of a track with the thesis's parallel HEV (Part I) driven by the thesis's virtual
     driver (§4). The agent replaces the power-split device (``control="split"``), the
-    driver's pedal (``"driver"``) or both (``"full"``). Steering is always the thesis
+    driver's pedal (``"driver"``) or both (``"full"``), or sets the equivalence factor of
+    the ECMS that splits (``"equivalence"``: a learned adaptation (24)). Steering is always the thesis
     steering law (10). Each step lasts ``dt`` seconds; inside it the driver, the
     powertrain and the chassis run at ``inner_dt``. The physics, the observation, the
     reward terms and the accounting are :class:`hev_gym.sim.lap.LapSim`'s (``env.sim``);
@@ -83,6 +91,7 @@ class HEVLapEnv(gym.Env):
     | `split` | `[u]` | torque split (23), u ∈ [-1, 1]; u < 0: the engine charges the battery |
     | `driver` | `[pedal]` | > 0 throttle k, < 0 brake kb (A-ECMS splits) |
     | `full` | `[pedal, u]` | both |
+    | `equivalence` | `[a]` | the ECMS split u* of (22) at s = 2.5·4^a ∈ [0.625, 10], held over the step (the agent replaces A-ECMS's (24)) |
 
     Values outside [-1, 1] are clipped; NaN/inf or a wrongly shaped action raises
     ``ValueError``.
@@ -167,7 +176,7 @@ class HEVLapEnv(gym.Env):
     |---|---|---|
     | `vehicle` | `"thesis_neutral"` | bundled name, TOML path or VehicleDesign |
     | `track` | `"reference"` | bundled name, JSON path, `random:SEED` or a Track |
-    | `control` | `"split"` | `split`, `driver`, `full` |
+    | `control` | `"split"` | `split`, `driver`, `full`, `equivalence` |
     | `chassis` | `"mujoco"` | `mujoco`, `point` |
     | `objective` | `"endurance"` | `endurance`, `thesis`, `charge_sustaining` |
     | `alpha` | `1.0` | αFO of (120) |
@@ -230,7 +239,7 @@ class HEVLapEnv(gym.Env):
             control=control, objective=objective, objectives=OBJECTIVES, alpha=alpha,
             soc_init=soc_init, dt=dt, inner_dt=inner_dt, max_dt_s=MAX_DT_S,
             max_inner_dt_s=MAX_INNER_DT_S, render_mode=render_mode,
-            render_modes=self.metadata["render_modes"],
+            render_modes=self.metadata["render_modes"], control_modes=CONTROL_MODES,
         )
         if not isinstance(render_camera, str) or render_camera not in RENDER_CAMERAS:
             raise unknown_name_error("render_camera", str(render_camera), RENDER_CAMERAS)
@@ -279,6 +288,8 @@ class HEVLapEnv(gym.Env):
         pedal = split = None
         if self.control == "split":
             split = a[0]
+        elif self.control == "equivalence":
+            split = self.sim.ecms_split(equivalence_factor_from_action(a[0]))
         elif self.control == "driver":
             pedal = a[0]
         else:
@@ -375,6 +386,17 @@ class HEVLapEnv(gym.Env):
         """Return the thesis A-ECMS split u* (22)-(24) for the coming env step
         (:meth:`hev_gym.sim.lap.LapSim.aecms_split`)."""
         return self.sim.aecms_split(throttle_pedal)
+
+    def ecms_split(self, s: float) -> float:
+        """Return the ECMS split u* (22) at the equivalence factor ``s`` for the coming env
+        step (:meth:`hev_gym.sim.lap.LapSim.ecms_split`; ``equivalence`` control's split).
+
+        Raises:
+            ValueError: ``s`` not a finite number > 0.
+        """
+        if not (isinstance(s, (int, float, np.floating)) and math.isfinite(float(s)) and s > 0):
+            raise ValueError(f"s={s!r} must be a finite equivalence factor > 0")
+        return self.sim.ecms_split(float(s))
 
     def aecms_soc_ref(self) -> float:
         """Return the SOC that (24) pulls toward (:meth:`hev_gym.sim.lap.LapSim.aecms_soc_ref`)."""

@@ -26,8 +26,24 @@ MAGNET_LIMIT_C = 200.0
 
 CONTROL_MODES = ("split", "driver", "full")
 """What the agent commands: the torque split u (23), the driver's pedal, or both."""
-ACTION_SIZES = {"split": 1, "driver": 1, "full": 2}
-"""The action's length per control mode: [u], [pedal], [pedal, u]."""
+LAP_CONTROL_MODES = CONTROL_MODES + ("equivalence",)
+"""HEVLap-v0's control modes: :data:`CONTROL_MODES` and ``equivalence``, where the agent sets
+the equivalence factor s of (22) and the ECMS minimisation splits (a learned (24))."""
+ACTION_SIZES = {"split": 1, "driver": 1, "full": 2, "equivalence": 1}
+"""The action's length per control mode: [u], [pedal], [pedal, u], [a]."""
+EQUIVALENCE_S_CENTRE = 2.5
+"""The s of ``equivalence`` control's action a = 0: the price the lap's rewards put on
+electrochemical energy (``hev_gym.sim.rewards.CHARGE_SUSTAINING_S``)."""
+EQUIVALENCE_S_RATIO = 4.0
+"""``equivalence`` control spans s from :data:`EQUIVALENCE_S_CENTRE` / this ratio (a = −1)
+to × it (a = +1): [0.625, 10], wider than the s that end any stint of the task (≈ 2.5–4)."""
+
+
+def equivalence_factor_from_action(a: float) -> float:
+    """Return the equivalence factor s of (22) that ``equivalence`` control's action
+    a ∈ [−1, 1] sets: s = 2.5·4^a, geometric because s is a price ratio (fuel energy per
+    joule of electrochemical energy), so equal steps of a scale s alike at any level."""
+    return EQUIVALENCE_S_CENTRE * EQUIVALENCE_S_RATIO ** float(a)
 
 def resolve_dt(dt: float | None, decision_dt: float | None, default: float) -> float:
     """Return the env step length [s] from ``dt`` and the deprecated ``decision_dt``.
@@ -72,16 +88,17 @@ def validate_common(
     max_inner_dt_s: float,
     render_mode: str | None,
     render_modes: Sequence[str],
+    control_modes: Sequence[str] = CONTROL_MODES,
 ) -> int:
     """Return the number of inner steps per env step, ``dt / inner_dt``; raise ``ValueError``
     naming a bad kwarg and what is allowed.
 
-    ``objectives`` and ``render_modes`` are the env's allowed names; ``dt`` must lie in
+    ``objectives``, ``render_modes`` and ``control_modes`` are the env's allowed names; ``dt`` must lie in
     [0.001, ``max_dt_s``] s and be a whole multiple of ``inner_dt`` ∈ [0.001,
     ``max_inner_dt_s``] s; ``alpha`` ≥ 0 and ``soc_init`` ∈ [0, 1].
     """
-    if control not in CONTROL_MODES:
-        raise unknown_name_error("control mode", control, CONTROL_MODES)
+    if control not in control_modes:
+        raise unknown_name_error("control mode", control, tuple(control_modes))
     if objective not in objectives:
         raise unknown_name_error("objective", objective, tuple(objectives))
     if render_mode is not None and render_mode not in render_modes:

@@ -522,6 +522,13 @@ class LapSim:
         return self.powertrain.aecms(self.wheel_speed_rad_s(), k, self.dt_s,
                                      self.aecms_soc_ref())
 
+    def ecms_split(self, s: float, throttle_pedal: float | None = None) -> float:
+        """Return the ECMS split u* (22) for the coming env step at the equivalence factor
+        ``s`` (``equivalence`` control: the agent sets s in place of (24)); the throttle is
+        the given one or the driver's last, as in :meth:`aecms_split`."""
+        k = float(self._lap[kl.L_THROTTLE]) if throttle_pedal is None else float(throttle_pedal)
+        return self.powertrain.ecms(self.wheel_speed_rad_s(), k, self.dt_s, float(s))
+
     def aecms_soc_ref(self) -> float:
         """Return the SOC that (24) pulls toward: the design's SOCref, or on the endurance
         task a reference that falls with the distance covered from SOC_init to

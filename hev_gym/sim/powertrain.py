@@ -413,8 +413,15 @@ class Powertrain:
             v[pk.P_S_PREV2] = v[pk.P_S_PREV]
             v[pk.P_S_PREV] = new_s
             v[pk.P_S] = new_s
-        return float(_aecms_split(tb, int(v[pk.P_GEAR]), float(wheel_speed_rad_s),
-                                  float(throttle_pedal), float(v[pk.P_SOC]), float(v[pk.P_S]),
+        return self.ecms(wheel_speed_rad_s, throttle_pedal, dt_s, float(v[pk.P_S]))
+
+    def ecms(self, wheel_speed_rad_s: float, throttle_pedal: float, dt_s: float,
+             s: float) -> float:
+        """Return the ECMS split u* (22) for this step at the equivalence factor ``s``
+        (nothing adapted or booked)."""
+        v = self.state.values
+        return float(_aecms_split(self.tables, int(v[pk.P_GEAR]), float(wheel_speed_rad_s),
+                                  float(throttle_pedal), float(v[pk.P_SOC]), float(s),
                                   float(dt_s), self._costs))
 
     def solve(self, gear: int, wheel_speed_rad_s: float, throttle_pedal: float,

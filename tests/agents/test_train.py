@@ -384,3 +384,27 @@ def test_a_model_trained_without_a_term_loads_and_reads_the_rest_by_name(tmp_pat
     (tmp_path / "nopedal.json").write_text(json.dumps(card))
     with pytest.raises(ValueError, match="no_such_term"):
         load_model(tmp_path / "nopedal.zip", env)
+
+
+def test_an_equivalence_model_drives_a_split_env_through_the_ecms(tmp_path):
+    """A model trained in HEVLap-v0's ``equivalence`` control loads for a ``split`` env (as
+    ``hev-gym compare`` builds it) as an EquivalencePolicy: its s through the env's ECMS
+    gives the episode of the equivalence env (bit-identity is the point: the same split)."""
+    from hev_gym.agents.sb3 import EquivalencePolicy
+
+    card = train("HEVLap-v0", "ppo", timesteps=64, n_envs=2, seed=0, out=tmp_path,
+                 env_kwargs=LAP_KW, progress=False, hyperparameters=SMALL_HP["ppo"],
+                 control="equivalence")
+    assert card["env_kwargs"]["control"] == "equivalence"
+    assert card["evaluation"]["aecms"]["completed"]  # A-ECMS ran on the split env
+    path = tmp_path / "lap_equivalence_ppo.zip"
+    rows = {}
+    for control in ("equivalence", "split"):
+        env = gym.make("HEVLap-v0", control=control, **LAP_KW)
+        policy = load_model(path, env)
+        assert isinstance(policy, EquivalencePolicy) == (control == "split")
+        rows[control], _ = run_episode(env, policy, seed=0)
+    assert rows["split"]["return"] == rows["equivalence"]["return"]
+    assert rows["split"]["soc_end"] == rows["equivalence"]["soc_end"]
+    with pytest.raises(ValueError, match="equivalence control drives an HEVLap-v0"):
+        load_model(path, gym.make("HEVLap-v0", control="driver", **LAP_KW))

@@ -29,7 +29,7 @@ def make(**kw):
 
 
 @pytest.mark.parametrize("chassis", ["point", "mujoco"])
-@pytest.mark.parametrize("control", ["split", "driver", "full"])
+@pytest.mark.parametrize("control", ["split", "driver", "full", "equivalence"])
 def test_gymnasium_and_sb3_check_env_without_warnings(control, chassis):
     from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
@@ -332,3 +332,52 @@ def test_reading_the_coming_pedal_does_not_advance_the_driver():
         return np.concatenate(out)
 
     assert np.array_equal(episode(0), episode(3))
+
+
+def _equivalence_vs_split(a):
+    """Return the (equivalence env, split env) step rows of one endurance lap: the first
+    driven by the constant action ``a``, the second by the ECMS split at s = 2.5·4^a."""
+    from hev_gym.sim.config import equivalence_factor_from_action
+
+    s = equivalence_factor_from_action(a)
+    rows = []
+    for control in ("equivalence", "split"):
+        env = make(control=control, objective="endurance", laps=1)
+        obs, _ = env.reset(seed=0)
+        out, done = [], False
+        while not done:
+            act = (np.array([a]) if control == "equivalence"
+                   else np.array([env.unwrapped.ecms_split(s)]))  # float64: nothing rounded
+            obs, r, term, trunc, info = env.step(act)
+            done = term or trunc
+            out.append(np.concatenate([obs, [r, info["split"], info["soc"]]]))
+        rows.append(np.array(out))
+    return rows
+
+
+def test_equivalence_control_splits_as_ecms_at_the_s_it_sets():
+    """``control="equivalence"``: the action a sets s = 2.5·4^a and the env splits by the
+    ECMS minimisation (22) at it, the same computation as a split env driven by
+    ``ecms_split(s)`` (bit-identity is the point: one code path)."""
+    from hev_gym.sim.config import equivalence_factor_from_action
+
+    assert equivalence_factor_from_action(-1.0) == pytest.approx(0.625)
+    assert equivalence_factor_from_action(0.0) == pytest.approx(2.5)
+    assert equivalence_factor_from_action(1.0) == pytest.approx(10.0)
+    eq, split = _equivalence_vs_split(0.3)
+    assert np.array_equal(eq, split)
+    cheap, _ = _equivalence_vs_split(-0.5)
+    assert cheap[-1, -1] < eq[-1, -1] - 0.002  # cheaper electricity: a lower final SOC
+    assert np.ptp(eq[:, -2]) > 0.5  # the split moves with the demand
+
+
+def test_equivalence_control_is_a_lap_mode_with_clear_errors():
+    env = make(control="equivalence")
+    env.reset(seed=0)
+    for bad in (0.0, -1.0, float("nan")):
+        with pytest.raises(ValueError, match="equivalence factor"):
+            env.unwrapped.ecms_split(bad)
+    with pytest.raises(ValueError, match="equivalence"):  # the cycle has no such mode
+        gym.make("HEVCycle-v0", control="equivalence")
+    with pytest.raises(ValueError, match="drives the split"):
+        AECMSPolicy(env)
