@@ -317,7 +317,12 @@ def _soc_shaping_class():
         (the floor binds, so the charge is dearer than 2.5·Ee/LHV says); with a
         ``progress_index`` as well, Φ(s) = k·(SOC − floor)·(1 − p), p the stint's progress:
         the value fades to 0 at the end, where a charge left over is worth nothing, and the
-        training price of the charge falls from s to 2.5 over the stint. Each step adds γs·Φ(s′) − Φ(s) (Φ = 0 after a terminal state; a truncated
+        training price of the charge falls from s to 2.5 over the stint; with a
+        ``plan_weight_g`` (and the ``progress_index``) instead, Φ(s) = k·(SOC − floor) −
+        w·(SOC − plan(p))², plan(p) = SOC_init + (floor + ``plan_end_margin`` − SOC_init)·p:
+        the charge's training price rises to s + K·(plan − SOC) behind a plan that falls
+        linearly to just above the floor (w = K·E_pack/(2·LHV)), the SOC feedback of
+        A-ECMS's (24) within the horizon a discounting agent sees. Each step adds γs·Φ(s′) − Φ(s) (Φ = 0 after a terminal state; a truncated
         step uses its terminal observation), so the undiscounted return changes by −Φ(s₀) = 0
         and the undiscounted optimum is that of the env's reward; the penalty that the env
         pays once at the end is spread over the episode, where PPO can assign it. Reads the
@@ -333,8 +338,11 @@ def _soc_shaping_class():
         def __init__(
             self, venv: Any, soc_index: int, soc_init: float, weight_g: float, gamma: float,
             floor: float | None = None, progress_index: int | None = None,
+            plan_weight_g: float = 0.0, plan_end_margin: float = 0.0,
         ) -> None:
             super().__init__(venv)
+            self.plan_weight_g = float(plan_weight_g)
+            self.plan_end_margin = float(plan_end_margin)
             self.floor = None if floor is None else float(floor)
             self.progress_index = progress_index
             self.soc_index = int(soc_index)
@@ -347,6 +355,10 @@ def _soc_shaping_class():
             soc = np.asarray(obs)[..., self.soc_index]
             if self.floor is not None:
                 phi = self.weight_g * (soc - self.floor)
+                if self.plan_weight_g:
+                    p = np.clip(np.asarray(obs)[..., self.progress_index], 0.0, 1.0)
+                    plan = self.soc_init + (self.floor + self.plan_end_margin - self.soc_init) * p
+                    return phi - self.plan_weight_g * (soc - plan) ** 2
                 if self.progress_index is not None:
                     p = np.clip(np.asarray(obs)[..., self.progress_index], 0.0, 1.0)
                     phi = phi * (1.0 - p)
@@ -375,10 +387,16 @@ def _soc_shaping_class():
 def SOCPotentialShaping(  # noqa: N802
     venv: Any, soc_index: int, soc_init: float, weight_g: float, gamma: float,
     floor: float | None = None, progress_index: int | None = None,
+    plan_weight_g: float = 0.0, plan_end_margin: float = 0.0,
 ) -> Any:
     """Return ``venv`` with the potential-based SOC shaping of :func:`_soc_shaping_class`."""
     return _soc_shaping_class()(venv, soc_index, soc_init, weight_g, gamma, floor,
-                                progress_index)
+                                progress_index, plan_weight_g, plan_end_margin)
+
+
+PLAN_END_MARGIN = 0.005
+"""``--shaping-plan``'s plan ends this far [-] above the SOC floor (as the DP's grid,
+``hev_gym.agents.dp.LAP_FLOOR_MARGIN``)."""
 
 
 def margin_potential_weight_g(env: Any, price_s: float) -> float:
@@ -666,6 +684,7 @@ def train(
     action_scale: float = 1.0,
     shaping_price: float | None = None,
     shaping_fade: bool = False,
+    shaping_plan: float | None = None,
     tracks: Sequence[str] | None = None,
     subproc: bool = False,
     drop_obs: Sequence[str] | None = None,
@@ -701,6 +720,9 @@ def train(
             (:func:`margin_potential_weight_g`).
         shaping_fade: with ``shaping_price``: the value fades with the stint's progress
             (Φ = k·(SOC − floor)·(1 − p)).
+        shaping_plan: with ``shaping_price``: K > 0, the charge's price rises by K per unit
+            of SOC behind a plan falling linearly from SOC_init to :data:`PLAN_END_MARGIN`
+            above the floor (Φ = k·(SOC − floor) − w·(SOC − plan(p))²).
         tracks: the lap's training tracks, one per sub-env in turn (the evaluation runs on
             ``env_kwargs``'s track); None: ``env_kwargs``'s for all.
         subproc: the lap's sub-envs in a ``SubprocVecEnv`` (default ``DummyVecEnv``: on a
@@ -763,9 +785,14 @@ def train(
                 make_single_env(env_id, {**kwargs, "track": t}).close()
             except ValueError as e:
                 raise TrainingError(f"--tracks {t!r}: {e}") from None
-    if (shaping_price is not None or shaping_fade) and not (soc_shaping and objective == "endurance"):
-        raise TrainingError("--shaping-price and --shaping-fade need --soc-shaping on "
-                            "objective=endurance")
+    if (shaping_price is not None or shaping_fade or shaping_plan is not None) and not (
+            soc_shaping and objective == "endurance"):
+        raise TrainingError("--shaping-price, --shaping-fade and --shaping-plan need "
+                            "--soc-shaping on objective=endurance")
+    if shaping_plan is not None and (shaping_fade or not (np.isfinite(shaping_plan)
+                                                          and shaping_plan > 0)):
+        raise TrainingError(f"--shaping-plan K must be a number > 0, without --shaping-fade; "
+                            f"got {shaping_plan!r}")
     venv = make_training_vec_env(env_id, kwargs, n_envs, seed, tracks, subproc)
     shaping = None
     if soc_shaping:
@@ -774,14 +801,22 @@ def train(
                 raise TrainingError(f"--soc-shaping on objective=endurance needs --shaping-price "
                                     f"S > 2.5 (the task's own price); got {shaping_price!r}")
             floor = float(probe.unwrapped.soc_floor)
-            fade = obs_names.index("lap_progress") if shaping_fade else None
-            shaping = {"potential": "k*(SOC - soc_floor)" + ("*(1 - lap_progress)" if shaping_fade
-                                                              else ""),
+            fade = obs_names.index("lap_progress") if shaping_fade or shaping_plan else None
+            # w = K·E_pack/(2·LHV) [g per SOC²]: the price K per unit SOC behind the plan
+            plan_w = 0.0 if not shaping_plan else 0.5 * float(shaping_plan) * (
+                margin_potential_weight_g(probe, shaping_price) / (shaping_price - 2.5))
+            shaping = {"potential": "k*(SOC - soc_floor)" + (
+                           "*(1 - lap_progress)" if shaping_fade else
+                           " - w*(SOC - plan(lap_progress))**2" if shaping_plan else ""),
                        "price_s": float(shaping_price),
                        "k_g_per_soc": margin_potential_weight_g(probe, shaping_price),
                        "soc_floor": floor, "gamma": 1.0}
+            if shaping_plan:
+                shaping.update(plan_price_per_soc=float(shaping_plan), w_g_per_soc2=plan_w,
+                               plan_end_margin=PLAN_END_MARGIN)
         elif objective == "charge_sustaining":
             floor = fade = None
+            plan_w = 0.0
             shaping = {"potential": "-k*|SOC - SOC_init|",
                        "k_g_per_soc": soc_potential_weight_g(probe),
                        "soc_init": float(probe.unwrapped.soc_init), "gamma": 1.0}
@@ -789,7 +824,8 @@ def train(
             raise TrainingError("--soc-shaping needs objective=charge_sustaining or endurance "
                                 f"(got {objective!r})")
         venv = SOCPotentialShaping(venv, obs_names.index("soc"), float(probe.unwrapped.soc_init),
-                                   shaping["k_g_per_soc"], shaping["gamma"], floor, fade)
+                                   shaping["k_g_per_soc"], shaping["gamma"], floor, fade,
+                                   plan_w, PLAN_END_MARGIN)
     probe.close()
     obs_index = None
     if dropped:
@@ -935,11 +971,20 @@ def build_parser() -> argparse.ArgumentParser:
                    help="endurance shaping: the price s > 2.5 of the charge above the floor")
     p.add_argument("--shaping-fade", action="store_true",
                    help="endurance shaping: the charge's value fades to 0 over the stint")
+    p.add_argument("--shaping-plan", type=float, default=None, metavar="K",
+                   help="endurance shaping: the charge's price rises by K per unit SOC behind "
+                        "a plan falling linearly to 0.005 above the floor")
     p.add_argument("--tracks", default=None,
                    help="HEVLap-v0: comma-separated training tracks, one per sub-env in turn "
                         "(random:A-B for a range); the evaluation runs on the env's track")
     p.add_argument("--drop-obs", default=None, metavar="TERMS",
                    help="comma-separated observation terms the agent does not see (ablation)")
+    p.add_argument("--distil", default=None, metavar="TEACHER",
+                   help="HEVLap-v0, --algo ppo: instead of RL, distil the model TEACHER (e.g. "
+                        "an equivalence-control agent) into a split policy by DAgger "
+                        "(hev_gym.agents.distil) on --tracks")
+    p.add_argument("--dagger-iterations", type=int, default=4, metavar="N",
+                   help="with --distil: DAgger iterations (default 4)")
     p.add_argument("--subproc", action="store_true",
                    help="HEVLap-v0: sub-envs in processes (SubprocVecEnv) instead of DummyVecEnv")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
@@ -963,12 +1008,30 @@ def main(argv: Sequence[str] | None = None) -> int:
                 raise TrainingError(f"--hyperparameters is not a JSON object: {e}") from None
             if not isinstance(hp, dict):
                 raise TrainingError("--hyperparameters must be a JSON object")
+        if args.distil:
+            if args.env != "HEVLap-v0" or args.algo != "ppo" or args.control != "split":
+                raise TrainingError("--distil makes a split-control PPO policy for HEVLap-v0: "
+                                    "give --env HEVLap-v0 --algo ppo")
+            if not args.tracks:
+                raise TrainingError("--distil needs --tracks (the stints it learns on)")
+            from hev_gym.agents.distil import distil
+
+            card = distil(args.distil, tracks=parse_tracks(args.tracks), env_kwargs=kwargs,
+                          out=args.out, name=args.name, seed=args.seed,
+                          iterations=args.dagger_iterations, max_wall_s=args.max_wall_s,
+                          progress=not args.no_progress, notes=args.notes)
+            print(json.dumps({"model": str(Path(args.out) / f"{card['name']}.zip"),
+                              "training_wall_time_s": card["training_wall_time_s"],
+                              "policy": card["evaluation"]["policy"],
+                              "aecms": card["evaluation"]["aecms"]}, indent=2))
+            return 0
         card = train(args.env, args.algo, control=args.control, timesteps=args.timesteps,
                      n_envs=args.n_envs, seed=args.seed, out=args.out, env_kwargs=kwargs,
                      eval_freq=args.eval_freq, progress=not args.no_progress, name=args.name,
                      hyperparameters=hp, notes=args.notes, max_wall_s=args.max_wall_s,
                      soc_shaping=args.soc_shaping, action_scale=args.action_scale,
                      shaping_price=args.shaping_price, shaping_fade=args.shaping_fade,
+                     shaping_plan=args.shaping_plan,
                      tracks=parse_tracks(args.tracks) if args.tracks else None,
                      subproc=args.subproc,
                      drop_obs=[t.strip() for t in args.drop_obs.split(",") if t.strip()]

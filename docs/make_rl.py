@@ -57,7 +57,9 @@ LABELS = {
     "cycle_ppo_k2_preview30": "PPO ×2, preview 30 s (ablation)",
     "cycle_ppo_k2_charge_sustaining": "PPO ×2, charge_sustaining reward (ablation)",
     "cycle_ppo_k2_nopedal": "PPO ×2, without `follower_pedal` (ablation)",
-    "lap_ppo_k2": "PPO ×2, margin shaping at s = 3.5, 16 tracks",
+    "lap_ppo_plan": "PPO ×2, plan shaping (S = 3.5, K = 50), 16 tracks",
+    "lap_ppo_k2": "PPO ×2, margin shaping at S = 3.5, 16 tracks",
+    "lap_eq_ppo": "PPO, `equivalence` control (sets the ECMS's s; reported apart)",
 }
 """The groups' names in the figure and the page, in the order shown (a group not listed is
 shown by its name, after them)."""
@@ -245,7 +247,9 @@ def render_lap(data: dict[str, Any]) -> str:
         "The endurance stint (the default task: 20 km at a 50 km/h pace cap, failing below",
         "SOC_init − 0.05), scored by the env's own return [g] (higher is better), one",
         "deterministic episode on the MuJoCo chassis, from the `hev-gym compare` track tables.",
-        "The agents set the split every 0.1 s and were trained on the point chassis on",
+        "The split agents set the split every 0.1 s; the `equivalence` agents set the",
+        "ECMS's s every 0.1 s and the ECMS (22) splits (a learned A-ECMS, reported apart: it",
+        "does not stand in for a split agent). All were trained on the point chassis on",
         "`reference` and `random:1`–`15`; `random:1001`–`1003` are unseen. Mean ± std over",
         "training seeds; **bold** beats A-ECMS; the last columns give how far below DP's return",
         "each is [%] (negative: above it; DP's grid stops 0.005 above the floor).",

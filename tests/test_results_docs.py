@@ -89,24 +89,27 @@ def test_the_lap_agents_results_are_the_track_tables_rows_over_three_seeds():
     mod = _module("make_rl")
     data = json.loads(mod.LAP_JSON.read_text())
     assert data["tracks"] == ["reference", "random:1001", "random:1002", "random:1003"]
-    g = data["groups"]["lap_ppo_k2"]
-    assert len({r["seed"] for r in g["runs"]}) >= 3
-    for t in data["tracks"]:
-        rows = json.loads(mod._track_file(t).read_text())
-        group = next(r for r in rows if r.get("n_training_seeds"))
-        members = {Path(m["policy"]).stem: m["return"] for m in group["training_seeds"]}
-        vals = [r["tracks"][t]["return"] for r in g["runs"]]
-        assert vals == [members[r["name"]] for r in g["runs"]]  # copied, not recomputed
-        assert g["mean"][t] == pytest.approx(np.mean(vals), rel=1e-12)
-        assert g["mean"][t] == pytest.approx(group["return"], rel=1e-12)
-        assert g["std"][t] == pytest.approx(np.std(vals), rel=1e-9, abs=1e-12)
-        base = data["baselines"][t]
-        assert g["beats_aecms"][t] == (g["mean"][t] > base["aecms"]["return"])
-        dp = base["dp"]["return"]
-        assert g["gap_to_dp_pct"][t] == pytest.approx(100.0 * (dp - g["mean"][t]) / abs(dp),
-                                                      rel=1e-12)
-    for r in g["runs"]:
-        assert r["training_wall_time_s"] <= 30 * 60
-        assert "random:1001" not in r["training_tracks"]  # the unseen tracks stay unseen
-        assert r["curve"] and all(p["wall_s"] is not None for p in r["curve"])
+    assert {"lap_ppo_k2", "lap_ppo_plan", "lap_eq_ppo"} <= set(data["groups"])
+    tables = {t: json.loads(mod._track_file(t).read_text()) for t in data["tracks"]}
+    for g in data["groups"].values():
+        names = [r["name"] for r in g["runs"]]
+        assert len(set(names)) >= 3
+        for t in data["tracks"]:
+            group = next(r for r in tables[t] if r.get("n_training_seeds") and sorted(
+                Path(m["policy"]).stem for m in r["training_seeds"]) == sorted(names))
+            members = {Path(m["policy"]).stem: m["return"] for m in group["training_seeds"]}
+            vals = [r["tracks"][t]["return"] for r in g["runs"]]
+            assert vals == [members[n] for n in names]  # copied, not recomputed
+            assert g["mean"][t] == pytest.approx(np.mean(vals), rel=1e-12)
+            assert g["mean"][t] == pytest.approx(group["return"], rel=1e-12)
+            assert g["std"][t] == pytest.approx(np.std(vals), rel=1e-9, abs=1e-12)
+            base = data["baselines"][t]
+            assert g["beats_aecms"][t] == (g["mean"][t] > base["aecms"]["return"])
+            dp = base["dp"]["return"]
+            assert g["gap_to_dp_pct"][t] == pytest.approx(100.0 * (dp - g["mean"][t]) / abs(dp),
+                                                          rel=1e-12)
+        for r in g["runs"]:
+            assert r["training_wall_time_s"] <= 30 * 60
+            assert "random:1001" not in r["training_tracks"]  # the unseen tracks stay unseen
+            assert r["curve"] and all(p["wall_s"] is not None for p in r["curve"])
     assert mod.LAP_FIGURE.exists() and mod.LAP_FIGURE.stat().st_size > 10_000

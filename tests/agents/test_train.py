@@ -293,12 +293,12 @@ def test_an_action_scale_is_folded_into_the_saved_policy(tmp_path):
         train("HEVCycle-v0", "ppo", timesteps=64, out=tmp_path, env_kwargs=CYCLE_KW, action_scale=0.5)
 
 
-@pytest.mark.parametrize("fade", [False, True])
-def test_the_endurance_shaping_values_the_charge_above_the_floor(fade):
-    """On the endurance stint the potential is k·(SOC − floor) (× (1 − p) with ``fade``), k
-    the charge priced at S less the task's 2.5: each step pays k·ΔSOC more, and a finished
-    stint hands the charge left back (Φ = 0 after it), so the undiscounted return is
-    unchanged up to −Φ(s₀)."""
+@pytest.mark.parametrize("fade,plan", [(False, 0.0), (True, 0.0), (False, 40.0)])
+def test_the_endurance_shaping_values_the_charge_above_the_floor(fade, plan):
+    """On the endurance stint the potential is k·(SOC − floor) (× (1 − p) with ``fade``;
+    − w·(SOC − plan(p))² with a plan price K, w = K·E/(2·LHV)), k the charge priced at S
+    less the task's 2.5: each step pays k·ΔSOC more, and a finished stint hands the charge
+    left back (Φ = 0 after it), so the undiscounted return is unchanged up to −Φ(s₀)."""
     from hev_gym.agents.training import SOCPotentialShaping, margin_potential_weight_g
     from stable_baselines3.common.vec_env import DummyVecEnv
 
@@ -309,9 +309,11 @@ def test_the_endurance_shaping_values_the_charge_above_the_floor(fade):
     assert k == pytest.approx(1.0 * u.design.battery.energy_J / 43.0e6 * 1000, rel=0.05)
     soc_i = u.obs_names.index("soc")
     plain = DummyVecEnv([lambda: gym.make("HEVLap-v0", **kw)])
-    p_i = u.obs_names.index("lap_progress") if fade else None
+    p_i = u.obs_names.index("lap_progress") if fade or plan else None
+    w = 0.5 * plan * k  # k is 1.0 × E/LHV here
     shaped = SOCPotentialShaping(DummyVecEnv([lambda: gym.make("HEVLap-v0", **kw)]), soc_i,
-                                 u.soc_init, k, gamma=1.0, floor=u.soc_floor, progress_index=p_i)
+                                 u.soc_init, k, gamma=1.0, floor=u.soc_floor, progress_index=p_i,
+                                 plan_weight_g=w, plan_end_margin=0.005)
     obs0 = plain.reset()
     shaped.reset()
     a = np.array([[1.0]], dtype=np.float32)  # pure electric: the charge falls
@@ -328,6 +330,8 @@ def test_the_endurance_shaping_values_the_charge_above_the_floor(fade):
     assert d0[0] and d1[0]
     assert first < 0.0  # discharging is dearer in training than the task's price
     phi0 = k * (obs0[0, soc_i] - u.soc_floor) * (1.0 - obs0[0, p_i] if fade else 1.0)
+    if plan:  # at the start the SOC is on the plan (p = 0): the square adds nothing
+        assert obs0[0, p_i] == pytest.approx(0.0, abs=1e-6)
     assert phi0 > 0.0
     assert tot[1] == pytest.approx(tot[0] - phi0, abs=1e-2)
 
@@ -408,3 +412,34 @@ def test_an_equivalence_model_drives_a_split_env_through_the_ecms(tmp_path):
     assert rows["split"]["soc_end"] == rows["equivalence"]["soc_end"]
     with pytest.raises(ValueError, match="equivalence control drives an HEVLap-v0"):
         load_model(path, gym.make("HEVLap-v0", control="driver", **LAP_KW))
+
+
+def test_dagger_distils_a_teacher_into_a_split_policy(tmp_path):
+    """``hev_gym.agents.distil``: the student, a split-control PPO policy, reproduces its
+    teacher's splits (an equivalence-control model through the ECMS) on the states the
+    teacher visits, and loads like any trained model."""
+    from hev_gym.agents.distil import _stints, distil
+    from hev_gym.agents.sb3 import read_card, vecnormalize_path
+
+    train("HEVLap-v0", "ppo", timesteps=64, n_envs=2, seed=0, out=tmp_path / "t",
+          env_kwargs=LAP_KW, progress=False, hyperparameters=SMALL_HP["ppo"],
+          control="equivalence", name="teacher")
+    teacher = tmp_path / "t" / "teacher.zip"
+    tracks = ["random:5:400", "random:6:400"]
+    card = distil(teacher, tracks=tracks, env_kwargs=LAP_KW, out=tmp_path, name="student",
+                  iterations=2, gradient_steps=400, progress=False)
+    assert card["distillation"]["iterations"] == 2
+    assert card["env_kwargs"]["control"] == "split"
+    assert card["training_wall_time_s"] > read_card(teacher)["training_wall_time_s"]
+    assert vecnormalize_path(tmp_path / "student.zip").is_file()
+    envs = [gym.make("HEVLap-v0", **{**LAP_KW, "track": t}) for t in tracks]
+    teachers = [load_model(teacher, e) for e in envs]
+    student = load_model(tmp_path / "student.zip", envs[0])
+    assert isinstance(student, NormalizedPolicy)
+    x, u_teacher = _stints(envs, teachers, lambda o, u_t: u_t)
+    u_student = np.clip(student.model.predict(student.normalize(x), deterministic=True)[0][:, 0],
+                        -1, 1)
+    assert np.mean((u_student - u_teacher) ** 2) < 0.25 * np.var(u_teacher)
+    with pytest.raises(TrainingError, match="no model with a card"):
+        distil(tmp_path / "nothing.zip", tracks=tracks, env_kwargs=LAP_KW, out=tmp_path)
+    assert main(["--env", "HEVLap-v0", "--algo", "ppo", "--distil", str(teacher)]) == 2
