@@ -695,7 +695,8 @@ def train(
     Args:
         env_id: ``HEVLap-v0`` or ``HEVCycle-v0``.
         algo: ``ppo`` or ``sac``.
-        control: the env's control mode (``split``, ``driver``, ``full``).
+        control: the env's control mode (``split``, ``driver``, ``full``; HEVLap-v0 also
+            ``equivalence``).
         timesteps: total env steps (all sub-envs together).
         n_envs: parallel envs (cars of the batch for a cycle, processes for a lap).
         seed: seeds torch, numpy, Python and the envs; the same seed trains the same model.
