@@ -50,13 +50,10 @@ def _teacher_split(teachers: list[Any], obs: np.ndarray) -> np.ndarray:
     ``equivalence`` model's policy runs once on the whole batch."""
     from hev_gym.agents.sb3 import EquivalencePolicy
 
-    from hev_gym.sim.config import equivalence_factor_from_action
-
     if all(isinstance(t, EquivalencePolicy) for t in teachers):
         a, _ = teachers[0].policy.predict(obs, deterministic=True)
-        a = np.clip(np.asarray(a, dtype=np.float64).reshape(len(teachers), -1)[:, 0], -1.0, 1.0)
-        return np.array([t.env.ecms_split(equivalence_factor_from_action(x))
-                         for t, x in zip(teachers, a, strict=True)])
+        a = np.asarray(a, dtype=np.float64).reshape(len(teachers), -1)[:, 0]
+        return np.array([t.split(float(x)) for t, x in zip(teachers, a, strict=True)])
     return np.array([float(np.asarray(t.predict(o, deterministic=True)[0]).reshape(-1)[0])
                      for t, o in zip(teachers, obs, strict=True)])
 
@@ -153,10 +150,9 @@ def distil(
     aecms = _eval_row_summary(ref)
     hp = {"net_arch": list(net_arch), "log_std_init": -2.0}
     model = PPO("MlpPolicy", DummyVecEnv([lambda: make_single_env(ENV_ID, kwargs)]), seed=seed,
-                device="cpu", policy_kwargs={"net_arch": list(net_arch), "log_std_init": -2.0})
+                device="cpu", policy_kwargs=dict(hp))
     pol = model.policy
-    actor = [p for n, p in pol.named_parameters() if not n.startswith(("value_net", "log_std"))
-             and "mlp_extractor.value_net" not in n]
+    actor = [*pol.mlp_extractor.policy_net.parameters(), *pol.action_net.parameters()]
     optim = torch.optim.Adam(actor, lr=learning_rate)
     gen = torch.Generator().manual_seed(seed)
     stats: dict[str, Any] | None = None

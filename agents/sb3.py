@@ -103,12 +103,15 @@ class EquivalencePolicy:
         deterministic: bool = True,
     ) -> tuple[np.ndarray, Any]:
         """Return ([u], state): the ECMS split at the s the model sets for ``obs``."""
-        from hev_gym.sim.config import equivalence_factor_from_action
-
         a, state = self.policy.predict(obs, state=state, episode_start=episode_start,
                                        deterministic=deterministic)
-        a0 = min(max(float(np.asarray(a, dtype=np.float64).reshape(-1)[0]), -1.0), 1.0)
-        return np.array([self.env.ecms_split(equivalence_factor_from_action(a0))]), state
+        return np.array([self.split(float(np.asarray(a, dtype=np.float64).reshape(-1)[0]))]), state
+
+    def split(self, a: float) -> float:
+        """Return the env's ECMS split at the s that the model's action ``a`` sets."""
+        from hev_gym.sim.config import equivalence_factor_from_action
+
+        return self.env.ecms_split(equivalence_factor_from_action(min(max(a, -1.0), 1.0)))
 
 
 def read_card(path: str | Path) -> dict[str, Any] | None:
