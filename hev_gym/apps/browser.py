@@ -194,4 +194,14 @@ class Page:
                 proc.wait()
         profile = getattr(self, "_profile", None)
         if profile is not None:
-            profile.cleanup()
+            # Chromium's helper processes (crashpad, GPU, renderers) can still write into the
+            # profile for a moment after the browser exits ("Directory not empty"): retry for
+            # up to 2 s, then leave the temporary folder rather than fail the caller
+            for _ in range(20):
+                try:
+                    profile.cleanup()
+                    break
+                except OSError:
+                    time.sleep(0.1)
+            else:
+                shutil.rmtree(profile.name, ignore_errors=True)
