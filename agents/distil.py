@@ -11,11 +11,15 @@ no-regret online learning"):
 1. the teacher drives one stint on each training track; every step's observation is stored
    with the teacher's split for it (for an ``equivalence`` model: the ECMS split at the s
    its model sets, :class:`hev_gym.agents.sb3.EquivalencePolicy`);
-2. the student's mean action is fitted to the stored splits (mean-squared error);
+2. the student is fitted to the stored splits: by default (``head="grid"``) a
+   :class:`hev_gym.agents.sb3.GridSplitPolicy`, whose logits over the vehicle's ECMS split
+   grid are fitted by cross entropy to the teacher's grid point (the argmin jumps between
+   pure electric and charging, and a least-squares mean would average the two sides);
+   with ``head="mean"`` an ``MlpPolicy``'s mean, by least squares;
 3. the student drives the next stints, and the teacher labels the states it visits (so the
    student learns to recover from its own mistakes); the data accumulate; back to 2.
 
-The student is an SB3 ``PPO`` ``MlpPolicy`` saved with a card like :func:`train`'s: the
+The student is an SB3 ``PPO`` policy saved with a card like :func:`train`'s: the
 observation statistics of the first stints (as VecNormalize's), one evaluation per
 iteration on the env's own track, the best completed one kept. ``load_model`` and plain
 ``PPO.load`` read it like any trained model. The card's training time adds the teacher's.
@@ -38,8 +42,13 @@ from hev_gym.agents.training import (
 )
 
 ENV_ID = "HEVLap-v0"
-DEFAULT_NET_ARCH = (128, 128)
+DEFAULT_NET_ARCH = (256, 256)
 """The student's MLP: wider than the RL agents' 64×64, for the kinks of the ECMS's argmin."""
+HEADS = ("grid", "mean")
+"""The student's action head (:func:`distil`'s ``head``)."""
+GRID_TEMPERATURE = 0.25
+"""The grid head's softmax temperature at run time: the mean stays near the most likely
+split except where two splits are nearly as likely."""
 CLIP_OBS = 10.0
 EPSILON = 1e-8
 """The observation normalisation of the card (VecNormalize's defaults)."""
@@ -94,6 +103,8 @@ def distil(
     batch_size: int = 2048,
     learning_rate: float = 1e-3,
     net_arch: tuple[int, ...] = DEFAULT_NET_ARCH,
+    head: str = "grid",
+    temperature: float = GRID_TEMPERATURE,
     max_wall_s: float | None = None,
     progress: bool = True,
     notes: str | None = None,
@@ -110,6 +121,11 @@ def distil(
         iterations: DAgger iterations (the first driven by the teacher).
         gradient_steps, batch_size, learning_rate: the regression per iteration (Adam).
         net_arch: the student's MLP.
+        head: ``"grid"`` (default): the mean is the expected split under a softmax over the
+            vehicle's ECMS split grid (:class:`hev_gym.agents.sb3.GridSplitPolicy`), fitted
+            by cross entropy to the teacher's split; ``"mean"``: an MLP mean fitted by
+            least squares.
+        temperature: the grid head's softmax temperature at run time.
         max_wall_s: stop after the iteration that passes this many seconds.
 
     Raises:
@@ -129,6 +145,8 @@ def distil(
                             f"batch_size={batch_size} must be >= 1")
     if not tracks:
         raise TrainingError("distil: give one or more training tracks")
+    if head not in HEADS:
+        raise TrainingError(f"distil: head={head!r}; choose one of {list(HEADS)}")
     teacher = Path(teacher)
     teacher_card = read_card(teacher) if teacher.is_file() else None
     if teacher_card is None:
@@ -148,8 +166,15 @@ def distil(
     teachers = [load_model(teacher, e) for e in envs]
     ref, _ = run_episode(eval_env, make_policy("aecms", eval_env), seed=0)
     aecms = _eval_row_summary(ref)
-    hp = {"net_arch": list(net_arch), "log_std_init": -2.0}
-    model = PPO("MlpPolicy", DummyVecEnv([lambda: make_single_env(ENV_ID, kwargs)]), seed=seed,
+    hp: dict[str, Any] = {"net_arch": list(net_arch), "log_std_init": -2.0}
+    policy_class: Any = "MlpPolicy"
+    grid = np.asarray(eval_env.unwrapped.sim.powertrain.tables.split_grid, dtype=np.float64)
+    if head == "grid":
+        from hev_gym.agents.sb3 import GridSplitPolicy
+
+        policy_class = GridSplitPolicy
+        hp.update(split_grid=grid.tolist(), temperature=float(temperature))
+    model = PPO(policy_class, DummyVecEnv([lambda: make_single_env(ENV_ID, kwargs)]), seed=seed,
                 device="cpu", policy_kwargs=dict(hp))
     pol = model.policy
     actor = [*pol.mlp_extractor.policy_net.parameters(), *pol.action_net.parameters()]
@@ -180,20 +205,31 @@ def distil(
             stats = {"obs_mean": x.mean(axis=0).tolist(), "obs_var": x.var(axis=0).tolist(),
                      "clip_obs": CLIP_OBS, "epsilon": EPSILON, "norm_reward": False}
         X = torch.as_tensor(normalise(np.concatenate(xs)))
-        Y = torch.as_tensor(np.concatenate(ys), dtype=torch.float32)[:, None]
+        y = np.concatenate(ys)
+        Y = torch.as_tensor(y, dtype=torch.float32)[:, None]
+        label = torch.as_tensor(np.abs(y[:, None] - grid[None, :]).argmin(axis=1))
         pol.set_training_mode(True)
         for _ in range(gradient_steps):
             idx = torch.randint(0, X.shape[0], (min(batch_size, X.shape[0]),), generator=gen)
-            mean = pol.action_net(pol.mlp_extractor.forward_actor(pol.extract_features(X[idx])))
-            loss = torch.mean((mean - Y[idx]) ** 2)
+            latent = pol.mlp_extractor.forward_actor(pol.extract_features(X[idx]))
+            if head == "grid":
+                loss = torch.nn.functional.cross_entropy(pol.action_net.logits(latent), label[idx])
+            else:
+                loss = torch.mean((pol.action_net(latent) - Y[idx]) ** 2)
             optim.zero_grad()
             loss.backward()
             optim.step()
         pol.set_training_mode(False)
         row, _ = run_episode(eval_env, NormalizedPolicy(model, stats), seed=0)
         s = _eval_row_summary(row)
+        with torch.no_grad():  # the fitted mean's error on (up to) 65536 of the samples
+            idx = torch.randperm(X.shape[0], generator=gen)[:65536]
+            fit = float(torch.mean((pol.action_net(pol.mlp_extractor.forward_actor(
+                pol.extract_features(X[idx]))) - Y[idx]) ** 2))
+        ref_fuel, fuel = aecms["soc_corrected_fuel_L_per_100km"], s["soc_corrected_fuel_L_per_100km"]
+        s["gap_to_aecms_pct"] = 100.0 * (fuel / ref_fuel - 1.0) if s["completed"] else None
         s.update(iteration=k, timesteps=int(sum(len(v) for v in xs)),
-                 wall_s=time.perf_counter() - t0, fit_mse=float(loss.detach()))
+                 wall_s=time.perf_counter() - t0, fit_loss=float(loss.detach()), fit_mse=fit)
         history.append(s)
         if s["completed"] and (best is None or s["return"] > best["return"]):
             best = s
@@ -219,7 +255,7 @@ def distil(
         "obs_names": obs_names,
         "dropped_obs": [],
         "algorithm": "PPO",
-        "policy": "MlpPolicy",
+        "policy": "GridSplitPolicy" if head == "grid" else "MlpPolicy",
         "hyperparameters": {"policy_kwargs": hp, "learning_rate": learning_rate,
                             "batch_size": batch_size, "gradient_steps": gradient_steps},
         "reward": {"env_objective": eval_env.unwrapped.objective,
@@ -236,8 +272,10 @@ def distil(
         "saved_model": chosen,
         "distillation": {
             "method": "DAgger: iteration 0 driven by the teacher, later ones by the student; "
-                      "every visited state labelled with the teacher's split; MSE on the "
-                      "policy's mean action",
+                      "every visited state labelled with the teacher's split; "
+                      + ("cross entropy of the grid head's logits (the teacher's split's "
+                         "grid point)" if head == "grid" else "MSE on the policy's mean action"),
+            "head": head,
             "teacher": str(teacher), "teacher_name": teacher_card.get("name"),
             "teacher_control": teacher_card.get("env_kwargs", {}).get("control"),
             "teacher_timesteps": int(teacher_card.get("timesteps", 0)),
@@ -247,7 +285,7 @@ def distil(
         "evaluation": {
             "episode": "one deterministic episode on the training env (seed 0)",
             "policy": result, "aecms": aecms,
-            "gap_to_aecms_pct": None, "history": history,
+            "gap_to_aecms_pct": result.get("gap_to_aecms_pct"), "history": history,
         },
         "vec_normalize": stats,
         "versions": _versions(),

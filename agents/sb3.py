@@ -227,3 +227,78 @@ def write_vecnormalize(card: dict[str, Any], path: str | Path) -> Path:
     norm.save(str(out))
     venv.close()
     return out
+
+
+def _grid_policy_class():
+    import torch
+    from stable_baselines3.common.policies import ActorCriticPolicy
+    from torch import nn
+
+    class _GridHead(nn.Module):
+        """logits over the split grid → the policy's mean: the expected split under
+        softmax(logits / temperature)."""
+
+        def __init__(self, latent_dim: int, grid: list[float], temperature: float) -> None:
+            super().__init__()
+            self.linear = nn.Linear(latent_dim, len(grid))
+            self.register_buffer("grid", torch.as_tensor(grid, dtype=torch.float32))
+            self.temperature = float(temperature)
+
+        def logits(self, latent: torch.Tensor) -> torch.Tensor:
+            return self.linear(latent)
+
+        def forward(self, latent: torch.Tensor) -> torch.Tensor:
+            p = torch.softmax(self.linear(latent) / self.temperature, dim=-1)
+            return (p @ self.grid)[..., None]
+
+    class GridSplitPolicy(ActorCriticPolicy):
+        """SB3 actor-critic for a one-dimensional split action whose Gaussian mean is the
+        expected split under a softmax over a grid of splits (the vehicle's ECMS grid).
+
+        An MLP mean regressed onto a piecewise-constant target (the ECMS argmin jumps
+        between pure electric and charging) averages the two sides of each jump into a
+        split neither side would choose; a softmax over the grid learns the jump as a
+        classification (:func:`hev_gym.agents.distil.distil` fits its logits by cross
+        entropy) and its mean stays on one side except within the blurred boundary. Every
+        other part (the log-std, the critic, ``predict``) is SB3's ``ActorCriticPolicy``,
+        so ``PPO.load`` and PPO training use it as any policy.
+
+        Args:
+            split_grid: the grid of splits u ∈ [−1, 1] (ascending).
+            temperature: the softmax temperature of the mean (< 1 sharpens it).
+        """
+
+        def __init__(self, *args: Any, split_grid: list[float] | None = None,
+                     temperature: float = 1.0, **kwargs: Any) -> None:
+            if not split_grid or len(split_grid) < 2:
+                raise ValueError(f"split_grid={split_grid!r}: give two or more splits")
+            if not (float(temperature) > 0.0):
+                raise ValueError(f"temperature={temperature!r} must be > 0")
+            self.split_grid = [float(u) for u in split_grid]
+            self.temperature = float(temperature)
+            super().__init__(*args, **kwargs)
+
+        def _build(self, lr_schedule: Any) -> None:
+            super()._build(lr_schedule)
+            self.action_net = _GridHead(self.mlp_extractor.latent_dim_pi, self.split_grid,
+                                        self.temperature)
+            self.optimizer = self.optimizer_class(self.parameters(), lr=lr_schedule(1),
+                                                  **self.optimizer_kwargs)
+
+        def _get_constructor_parameters(self) -> dict[str, Any]:
+            data = super()._get_constructor_parameters()
+            data.update(split_grid=self.split_grid, temperature=self.temperature)
+            return data
+
+    return GridSplitPolicy
+
+
+def __getattr__(name: str) -> Any:
+    """``GridSplitPolicy`` is built on first use (torch and SB3 load only then)."""
+    if name == "GridSplitPolicy":
+        cls = _grid_policy_class()
+        cls.__module__ = __name__
+        cls.__qualname__ = "GridSplitPolicy"
+        globals()["GridSplitPolicy"] = cls
+        return cls
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

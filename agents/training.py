@@ -986,6 +986,12 @@ def build_parser() -> argparse.ArgumentParser:
                         "(hev_gym.agents.distil) on --tracks")
     p.add_argument("--dagger-iterations", type=int, default=4, metavar="N",
                    help="with --distil: DAgger iterations (default 4)")
+    p.add_argument("--distil-net-arch", default=None, metavar="N,N",
+                   help="with --distil: the student's MLP layer widths (default 256,256)")
+    p.add_argument("--distil-head", default="grid", choices=("grid", "mean"),
+                   help="with --distil: the student's action head, a softmax over the split "
+                        "grid fitted by cross entropy (default) or an MLP mean fitted by "
+                        "least squares")
     p.add_argument("--subproc", action="store_true",
                    help="HEVLap-v0: sub-envs in processes (SubprocVecEnv) instead of DummyVecEnv")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
@@ -1015,11 +1021,23 @@ def main(argv: Sequence[str] | None = None) -> int:
                                     "give --env HEVLap-v0 --algo ppo")
             if not args.tracks:
                 raise TrainingError("--distil needs --tracks (the stints it learns on)")
-            from hev_gym.agents.distil import distil
+            from hev_gym.agents.distil import DEFAULT_NET_ARCH, distil
+
+            net_arch = DEFAULT_NET_ARCH
+            if args.distil_net_arch:
+                try:
+                    net_arch = tuple(int(w) for w in args.distil_net_arch.split(","))
+                except ValueError:
+                    net_arch = ()
+                if not net_arch or min(net_arch) < 1:
+                    raise TrainingError(f"--distil-net-arch {args.distil_net_arch!r}: give "
+                                        "comma-separated layer widths >= 1, e.g. 256,256")
 
             card = distil(args.distil, tracks=parse_tracks(args.tracks), env_kwargs=kwargs,
                           out=args.out, name=args.name, seed=args.seed,
-                          iterations=args.dagger_iterations, max_wall_s=args.max_wall_s,
+                          iterations=args.dagger_iterations, head=args.distil_head,
+                          net_arch=net_arch,
+                          max_wall_s=args.max_wall_s,
                           progress=not args.no_progress, notes=args.notes)
             print(json.dumps({"model": str(Path(args.out) / f"{card['name']}.zip"),
                               "training_wall_time_s": card["training_wall_time_s"],

@@ -1,6 +1,6 @@
 """Shipped RL agents vs A-ECMS and DP (issue #5 targets; reported, not in CI).
 
-* ``lap_split_ppo`` on the endurance stint (HEVLap-v0's default task) on the reference track
+* ``lap_split_dagger`` on the endurance stint (HEVLap-v0's default task) on the reference track
   and on procedural tracks it never saw (``random:1001`` .. ``random:1003``; training used
   ``reference`` and ``random:1`` .. ``random:15`` on the point chassis);
 * ``cycle_split_ppo`` (trained on WLTC) on WLTC, UDDS, HWFET and NEDC.
@@ -25,7 +25,7 @@ from pathlib import Path
 from typing import Any
 
 PRETRAINED = Path(__file__).resolve().parents[1] / "agents" / "pretrained"
-LAP_AGENT = "lap_split_ppo"
+LAP_AGENT = "lap_split_dagger"
 CYCLE_AGENT = "cycle_split_ppo"
 LAP_TRACKS = ("reference", "random:1001", "random:1002", "random:1003")
 CYCLES = ("WLTC", "UDDS", "HWFET", "NEDC")

@@ -57,6 +57,7 @@ LABELS = {
     "cycle_ppo_k2_preview30": "PPO ×2, preview 30 s (ablation)",
     "cycle_ppo_k2_charge_sustaining": "PPO ×2, charge_sustaining reward (ablation)",
     "cycle_ppo_k2_nopedal": "PPO ×2, without `follower_pedal` (ablation)",
+    "lap_split_grid": "split, `lap_eq_ppo` distilled by DAgger (grid head)",
     "lap_ppo_plan": "PPO ×2, plan shaping (S = 3.5, K = 50), 16 tracks",
     "lap_ppo_k2": "PPO ×2, margin shaping at S = 3.5, 16 tracks",
     "lap_eq_ppo": "PPO, `equivalence` control (sets the ECMS's s; reported apart)",
@@ -164,6 +165,16 @@ def _gap_pct(ret: float, dp_ret: float) -> float:
     return 100.0 * (dp_ret - ret) / abs(dp_ret)
 
 
+def _curve(card: dict[str, Any]) -> list[dict[str, Any]]:
+    """Return a card's evaluations (steps, wall time, return); a distilled student's count
+    from the end of its teacher's training (its steps and wall time come on top)."""
+    d = card.get("distillation") or {}
+    steps0, wall0 = int(d.get("teacher_timesteps", 0)), float(d.get("teacher_training_wall_time_s", 0.0))
+    return [{"timesteps": steps0 + h["timesteps"], "wall_s": wall0 + h["wall_s"],
+             "return": h["return"], "completed": h["completed"]}
+            for h in card["evaluation"]["history"]]
+
+
 def evaluate_lap(runs: Path) -> dict[str, Any]:
     """Return the lap JSON of ``--lap`` (see the module doc) from ``runs``'s HEVLap-v0 cards
     and the track tables."""
@@ -201,8 +212,7 @@ def evaluate_lap(runs: Path) -> dict[str, Any]:
             "saved_model": card["saved_model"],
             "tracks": {t: {k: seen[t][k] for k in keep} for t in LAP_TRACKS},
             "curve_aecms_return": card["evaluation"]["aecms"]["return"],
-            "curve": [{"timesteps": h["timesteps"], "wall_s": h["wall_s"], "return": h["return"],
-                       "completed": h["completed"]} for h in card["evaluation"]["history"]],
+            "curve": _curve(card),
         })
     for g in out["groups"].values():
         g["runs"].sort(key=lambda r: r["seed"])

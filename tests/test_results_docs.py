@@ -89,7 +89,7 @@ def test_the_lap_agents_results_are_the_track_tables_rows_over_three_seeds():
     mod = _module("make_rl")
     data = json.loads(mod.LAP_JSON.read_text())
     assert data["tracks"] == ["reference", "random:1001", "random:1002", "random:1003"]
-    assert {"lap_ppo_k2", "lap_ppo_plan", "lap_eq_ppo"} <= set(data["groups"])
+    assert {"lap_ppo_k2", "lap_ppo_plan", "lap_eq_ppo", "lap_split_grid"} <= set(data["groups"])
     tables = {t: json.loads(mod._track_file(t).read_text()) for t in data["tracks"]}
     for g in data["groups"].values():
         names = [r["name"] for r in g["runs"]]

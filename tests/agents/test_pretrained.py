@@ -15,7 +15,7 @@ import hev_gym  # noqa: F401 - registers the env ids
 from hev_gym.envs.evaluate import run_episode
 
 PRETRAINED = Path(__file__).resolve().parents[2] / "agents" / "pretrained"
-SHIPPED = ("lap_split_ppo", "cycle_split_ppo")
+SHIPPED = ("lap_split_dagger", "cycle_split_ppo")
 CARD_KEYS = ("env_id", "env_kwargs", "algorithm", "hyperparameters", "timesteps", "seed",
              "training_wall_time_s", "evaluation", "vec_normalize", "versions", "notes")
 T_S = np.arange(0.0, 31.0)

@@ -414,12 +414,13 @@ def test_an_equivalence_model_drives_a_split_env_through_the_ecms(tmp_path):
         load_model(path, gym.make("HEVLap-v0", control="driver", **LAP_KW))
 
 
-def test_dagger_distils_a_teacher_into_a_split_policy(tmp_path):
-    """``hev_gym.agents.distil``: the student, a split-control PPO policy, reproduces its
-    teacher's splits (an equivalence-control model through the ECMS) on the states the
-    teacher visits, and loads like any trained model."""
+@pytest.mark.parametrize("head", ["grid", "mean"])
+def test_dagger_distils_a_teacher_into_a_split_policy(tmp_path, head, capsys):
+    """``hev_gym.agents.distil``: the student, a split-control PPO policy (either head),
+    reproduces its teacher's splits (an equivalence-control model through the ECMS) on the
+    states the teacher visits, and loads like any trained model."""
     from hev_gym.agents.distil import _stints, distil
-    from hev_gym.agents.sb3 import read_card, vecnormalize_path
+    from hev_gym.agents.sb3 import GridSplitPolicy, read_card, vecnormalize_path
 
     train("HEVLap-v0", "ppo", timesteps=64, n_envs=2, seed=0, out=tmp_path / "t",
           env_kwargs=LAP_KW, progress=False, hyperparameters=SMALL_HP["ppo"],
@@ -427,8 +428,9 @@ def test_dagger_distils_a_teacher_into_a_split_policy(tmp_path):
     teacher = tmp_path / "t" / "teacher.zip"
     tracks = ["random:5:400", "random:6:400"]
     card = distil(teacher, tracks=tracks, env_kwargs=LAP_KW, out=tmp_path, name="student",
-                  iterations=2, gradient_steps=400, progress=False)
+                  iterations=2, gradient_steps=400, progress=False, head=head)
     assert card["distillation"]["iterations"] == 2
+    assert card["distillation"]["head"] == head
     assert card["env_kwargs"]["control"] == "split"
     assert card["training_wall_time_s"] > read_card(teacher)["training_wall_time_s"]
     assert vecnormalize_path(tmp_path / "student.zip").is_file()
@@ -436,10 +438,53 @@ def test_dagger_distils_a_teacher_into_a_split_policy(tmp_path):
     teachers = [load_model(teacher, e) for e in envs]
     student = load_model(tmp_path / "student.zip", envs[0])
     assert isinstance(student, NormalizedPolicy)
+    assert isinstance(student.model.policy, GridSplitPolicy) == (head == "grid")
     x, u_teacher = _stints(envs, teachers, lambda o, u_t: u_t)
     u_student = np.clip(student.model.predict(student.normalize(x), deterministic=True)[0][:, 0],
                         -1, 1)
     assert np.mean((u_student - u_teacher) ** 2) < 0.25 * np.var(u_teacher)
     with pytest.raises(TrainingError, match="no model with a card"):
         distil(tmp_path / "nothing.zip", tracks=tracks, env_kwargs=LAP_KW, out=tmp_path)
+    with pytest.raises(TrainingError, match="head='argmax'; choose one of"):
+        distil(teacher, tracks=tracks, env_kwargs=LAP_KW, out=tmp_path, head="argmax")
     assert main(["--env", "HEVLap-v0", "--algo", "ppo", "--distil", str(teacher)]) == 2
+    capsys.readouterr()
+    assert main(["--env", "HEVLap-v0", "--algo", "ppo", "--distil", str(teacher), "--tracks",
+                 "reference", "--distil-net-arch", "0,8"]) == 2
+    assert "--distil-net-arch '0,8': give comma-separated layer widths" in capsys.readouterr().err
+
+
+def test_the_grid_split_policy_is_an_sb3_policy_whose_mean_follows_its_softmax(tmp_path):
+    """``GridSplitPolicy``: the deterministic action is the expected split under
+    softmax(logits / temperature), inside the grid's range; PPO trains it, and plain
+    ``PPO.load`` restores it with its grid and temperature; bad arguments raise."""
+    import torch
+    from hev_gym.agents.sb3 import GridSplitPolicy
+    from stable_baselines3 import PPO
+
+    env = gym.make("HEVLap-v0", **LAP_KW)
+    grid = [-1.0, -0.5, 0.0, 0.5, 1.0]
+    model = PPO(GridSplitPolicy, env, seed=0, device="cpu", n_steps=32, batch_size=32,
+                n_epochs=2, policy_kwargs={"split_grid": grid, "temperature": 0.5,
+                                           "net_arch": [16, 16]})
+    model.learn(64)
+    pol = model.policy
+    obs = np.stack([env.reset(seed=k)[0] for k in range(4)])
+    x = torch.as_tensor(obs)
+    with torch.no_grad():
+        logits = pol.action_net.logits(pol.mlp_extractor.forward_actor(pol.extract_features(x)))
+    mean = (torch.softmax(logits / 0.5, dim=-1) @ torch.as_tensor(grid)).numpy()
+    action = model.predict(obs, deterministic=True)[0][:, 0]
+    np.testing.assert_allclose(action, np.clip(mean, -1, 1), rtol=1e-5, atol=1e-6)
+    assert np.all((action >= -1.0) & (action <= 1.0))
+    model.save(tmp_path / "grid.zip")
+    loaded = PPO.load(tmp_path / "grid.zip", device="cpu")
+    assert isinstance(loaded.policy, GridSplitPolicy)
+    assert loaded.policy.split_grid == grid
+    assert loaded.policy.temperature == 0.5  # a stored constructor argument, not a derived float
+    np.testing.assert_allclose(loaded.predict(obs, deterministic=True)[0][:, 0], action,
+                               rtol=1e-6)
+    for bad, match in (({"split_grid": [0.0]}, "give two or more splits"),
+                       ({"split_grid": grid, "temperature": 0.0}, "temperature=0.0 must be > 0")):
+        with pytest.raises(ValueError, match=match):
+            PPO(GridSplitPolicy, env, device="cpu", policy_kwargs=bad)
